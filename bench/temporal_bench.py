@@ -11,7 +11,9 @@ reach_for, grasping, pick_up and put_down occur many times.
 
 Reported, in one run, each also as a multiple of real time (3600 s / seconds taken):
 
-- intervals: ``holds_in`` over every stream (maximal intervals, gap closing, min duration);
+- intervals: ``holds_in`` over every stream (maximal intervals, gap closing, min duration),
+  through :func:`kg.grounding.online_engine.stream_facts` (the streams on a thread pool, one
+  thread per core);
 - interactions: ``evaluate`` of the shipped definitions to a fixpoint;
 - triples: ``FactsWriter`` (fluents + interactions + grounding) into an in-memory
   ``OxigraphStore`` (generate N-Triples + bulk load);
@@ -39,9 +41,15 @@ from kg.embedded_store import OxigraphStore
 from kg.episode_rdf import EpisodeWriter
 from kg.facts_rdf import FactsWriter
 from kg.grounding.facts import EntityTable
-from kg.grounding.holds_in import fact_types_for, holds_in
-from kg.grounding.interactions import concat_facts, evaluate, load_definitions
-from kg.grounding.online_engine import OnlineEpisode, Stream, batch_episode, fact_keys
+from kg.grounding.holds_in import fact_types_for
+from kg.grounding.interactions import evaluate, load_definitions
+from kg.grounding.online_engine import (
+    OnlineEpisode,
+    Stream,
+    batch_episode,
+    fact_keys,
+    stream_facts,
+)
 from kg.grounding.vocabulary import rcc8
 from kg.ntriples import chunked
 from kg.vocab import ACT, QS, episode_graph
@@ -157,19 +165,7 @@ def main() -> None:
 
     # intervals: warm up on the first minute, then the median of --repeat full runs
     def derive(n: int):
-        parts, next_id = [], 0
-        for name, s in ss.items():
-            f = holds_in(
-                codes[name][:n],
-                s.fact_types,
-                s.args,
-                min_frames=s.min_frames,
-                close_gaps_frames=s.close_gaps_frames,
-                first_fact_id=next_id,
-            )
-            next_id += len(f)
-            parts.append(f)
-        return concat_facts(*parts)
+        return stream_facts(ss, {name: c[:n] for name, c in codes.items()})
 
     warm = derive(min(n_frames, 60 * RATE))
     evaluate(rules, warm, table)

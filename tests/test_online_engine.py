@@ -30,6 +30,7 @@ from kg.grounding.online_engine import (
     batch_episode,
     fact_keys,
     fact_rows,
+    stream_facts,
 )
 from kg.grounding.permissions import RobotPlan
 from kg.grounding.vocabulary import rcc8
@@ -228,6 +229,27 @@ def scenarios(draw):
 def test_online_equals_batch(scenario, min_frames, gaps):
     codes, cuts = scenario
     check_against_batch(codes, cuts, streams(min_frames, gaps))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 400), st.integers(1, 3))
+def test_stream_facts_on_threads_equal_one_thread(seed, n_frames, workers):
+    codes = generate(np.random.default_rng(seed), n_frames, 0.02)
+    ss = streams(2, 1)
+    one, many = stream_facts(ss, codes, workers=1), stream_facts(ss, codes, workers=workers)
+    assert one.types == many.types
+    for name in ("type", "args", "begin", "end", "open_end", "fact_id"):
+        assert np.array_equal(getattr(one, name), getattr(many, name)), name
+    assert np.array_equal(one.fact_id, np.arange(len(one)))  # consecutive over the streams
+    per_stream = [len(stream_facts({k: s}, codes, workers=1)) for k, s in ss.items()]
+    assert len(one) == sum(per_stream) > 0
+
+
+def test_stream_facts_refuses_streams_of_different_lengths():
+    codes = generate(np.random.default_rng(0), 50, 0.0)
+    codes["moving"] = codes["moving"][:49]
+    with pytest.raises(ValueError, match="'moving' has 49 frames, expected 50"):
+        stream_facts(streams(), codes)
 
 
 def test_generator_produces_the_interactions():

@@ -62,7 +62,9 @@ from __future__ import annotations
 
 import copy
 import itertools
+import os
 from collections.abc import Collection, Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -163,6 +165,49 @@ def fact_rows(facts: Facts, rows=None) -> list[tuple[str, tuple[int, ...], int, 
     )
 
 
+def stream_facts(
+    streams: Mapping[str, Stream],
+    codes: Mapping[str, np.ndarray],
+    *,
+    workers: int | None = None,
+) -> Facts:
+    """``holds_in`` of every stream, fact ids consecutive over the streams in their order.
+
+    The streams are independent and ``holds_in`` spends its time in numpy kernels that release
+    the GIL, so they run on a thread pool of ``workers`` threads (default: the usable cores,
+    at most one per stream); ``workers=1`` runs them in this thread. The result does not
+    depend on ``workers``."""
+    n_frames = None
+    for name in streams:
+        c = codes[name]
+        if n_frames is not None and np.shape(c)[0] != n_frames:
+            raise ValueError(f"stream {name!r} has {np.shape(c)[0]} frames, expected {n_frames}")
+        n_frames = np.shape(c)[0]
+
+    def one(name: str) -> Facts:
+        s = streams[name]
+        return holds_in(
+            np.asarray(codes[name]),
+            s.fact_types,
+            s.args,
+            min_frames=s.min_frames,
+            close_gaps_frames=s.close_gaps_frames,
+        )
+
+    names = list(streams)
+    width = min(len(names), workers or len(os.sched_getaffinity(0)))
+    if width <= 1:
+        parts = [one(n) for n in names]
+    else:
+        with ThreadPoolExecutor(max_workers=width) as pool:
+            parts = list(pool.map(one, names))
+    out, next_id = [], 0
+    for f in parts:
+        out.append(_renumber(f, next_id))
+        next_id += len(f)
+    return concat_facts(*out)
+
+
 def batch_episode(
     rules: RuleSet,
     entities: EntityTable,
@@ -171,29 +216,15 @@ def batch_episode(
     *,
     plan: RobotPlan | None = None,
 ) -> tuple[Facts, Evaluation, PermissionResult | None]:
-    """The batch pipeline :meth:`OnlineEpisode.finish` equals: ``holds_in`` per stream (fact
-    ids consecutive over the streams, in their order), the plan facts over ``[0, n_frames)``,
-    :func:`evaluate`, then :func:`evaluate_permissions` over ``[0, n_frames)``."""
-    parts, next_id, n_frames = [], 0, None
-    for name, s in streams.items():
-        c = np.asarray(codes[name])
-        if n_frames is not None and c.shape[0] != n_frames:
-            raise ValueError(f"stream {name!r} has {c.shape[0]} frames, expected {n_frames}")
-        n_frames = c.shape[0]
-        f = holds_in(
-            c,
-            s.fact_types,
-            s.args,
-            min_frames=s.min_frames,
-            close_gaps_frames=s.close_gaps_frames,
-            first_fact_id=next_id,
-        )
-        next_id += len(f)
-        parts.append(f)
-    n_frames = n_frames or 0
+    """The batch pipeline :meth:`OnlineEpisode.finish` equals: :func:`stream_facts` (``holds_in``
+    per stream, fact ids consecutive over the streams, in their order), the plan facts over
+    ``[0, n_frames)``, :func:`evaluate`, then :func:`evaluate_permissions` over
+    ``[0, n_frames)``."""
+    facts = stream_facts(streams, codes)
+    n_frames = int(np.shape(codes[next(iter(streams))])[0]) if streams else 0
     if plan is not None:
-        parts.append(plan_facts(plan, entities, 0, n_frames, first_id=next_id))
-    facts = concat_facts(*parts)
+        plan_part = plan_facts(plan, entities, 0, n_frames, first_id=len(facts))
+        facts = concat_facts(facts, plan_part)
     evaluation = evaluate(rules, facts, entities)
     permissions = (
         evaluate_permissions(rules, facts, entities, evaluation, (0, n_frames))
