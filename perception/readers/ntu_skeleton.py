@@ -14,15 +14,17 @@ The format has no timestamps: frames are 30 Hz apart (``frame_rate``), frame ``f
 ``f / frame_rate`` s. Body IDs are 64-bit tracking IDs and are parsed exactly (two bodies of the
 NTU sample A058 differ by 4, which float64 cannot tell apart).
 
-Reading has two paths. The fast path parses every number of the file with one numpy call
-(``np.fromstring``), walks the frame headers (one Python step per frame: the body counts decide
-where the next frame starts), gathers all joint blocks with one fancy index, and takes the body
-IDs from a single regular-expression scan. Anything irregular (truncation, a wrong joint count,
-a non-numeric token, a bad tracking state, a line-count mismatch) sends the file to the checking
-path, which walks the lines, skips each corrupt frame with its file, line, frame and reason,
-keeps the valid frames before and after it, and resynchronises at the next frame header when a
-frame's extent is unknowable. NaN/inf coordinates do not skip a frame: those joint samples are
-masked and counted (``ReadReport.masked_nonfinite``).
+Reading has two paths. The fast path parses every number of the file at once (the vectorised
+:mod:`perception.readers.decimal_text`, bit-identical to ``strtod``; numpy's ``np.fromstring``
+when the text holds ``nan`` or ``inf``), walks the frame headers (one Python step per frame:
+the body counts decide where the next frame starts), gathers all joint blocks with one fancy
+index, and takes the body IDs from a single regular-expression scan. Anything irregular
+(truncation, a wrong joint count, a non-numeric token, a bad tracking state, a line-count
+mismatch) sends the file to the checking path, which walks the lines, skips each corrupt frame
+with its file, line, frame and reason, keeps the valid frames before and after it, and
+resynchronises at the next frame header when a frame's extent is unknowable. NaN/inf
+coordinates do not skip a frame: those joint samples are masked and counted
+(``ReadReport.masked_nonfinite``).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from perception.body_model import N_JOINTS_V2
+from perception.readers.decimal_text import NotDecimalTextError, parse_decimals
 from perception.skeleton_recording import (
     SkeletonFormatError,
     SkeletonRecording,
@@ -101,13 +104,23 @@ def read_ntu_skeleton(
     )
 
 
-def _fast(data: bytes, max_bodies: int):
+def _numbers(data: bytes) -> np.ndarray:
+    """Every number of the file: the vectorised decimal parser, or numpy's (which also reads
+    ``nan`` and ``inf``, masked later) when the text holds something else."""
+    try:
+        return parse_decimals(data)
+    except NotDecimalTextError:
+        pass
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         try:
-            tokens = np.fromstring(data, dtype=np.float64, sep=" ")
+            return np.fromstring(data, dtype=np.float64, sep=" ")
         except (DeprecationWarning, ValueError) as exc:  # a non-numeric token
             raise _IrregularError from exc
+
+
+def _fast(data: bytes, max_bodies: int):
+    tokens = _numbers(data)
     if tokens.size == 0 or tokens[0] != int(tokens[0]) or tokens[0] < 0:
         raise _IrregularError
     n_frames = int(tokens[0])
