@@ -87,9 +87,12 @@ def main() -> None:
     parser.add_argument("--cloud-rate", type=float, default=1.0, help="Hz; 0 = skeletons only")
     parser.add_argument("--skip", nargs="*", default=[], choices=["skeletons", "tabletop", "e2e"])
     args = parser.parse_args()
+    from kg.runtime import tune_memory
+
+    memory_note = tune_memory()
     print(
         f"perception benchmark: {os.cpu_count()} cores, load average "
-        f"{os.getloadavg()[0]:.1f} at start"
+        f"{os.getloadavg()[0]:.1f} at start; {memory_note}"
     )
     if "skeletons" not in args.skip:
         r = perception_skeleton_bench.run(minutes=args.minutes, persons=args.persons)

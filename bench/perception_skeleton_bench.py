@@ -41,10 +41,12 @@ def _best(fn, repeats: int) -> float:
 def run(minutes: float = 10.0, persons: int = 6, repeats: int = 3) -> dict:
     """Run the benchmark; returns the figures as a dict."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from kg.runtime import tune_memory
     from perception.readers.ntu_skeleton import read_ntu_skeleton
     from perception.synthetic_skeletons import make_long_recording
 
     out: dict[str, object] = {
+        "memory": tune_memory(),
         "cores": os.cpu_count(),
         "load_average_1min": os.getloadavg()[0],
         "target_frames_per_s": TARGET_FRAMES_PER_S,

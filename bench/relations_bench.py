@@ -44,6 +44,7 @@ import numpy as np
 from kg.grounding import allen, block_algebra, lr, motion, opra, qdc, rcc
 from kg.grounding.geometry import Balls, Boxes, OrientedPoints, Points, Polylines
 from kg.grounding.intervals import maximal_intervals
+from kg.runtime import tune_memory
 from kg.vocab import QS
 
 FPS = 30.0
@@ -833,6 +834,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--quick", action="store_true", help="one minute (smoke test)")
     args = parser.parse_args()
+    memory_note = tune_memory()
     minutes = 1.0 if args.quick else args.minutes
     if args.persons < 2 or args.objects < 2 or minutes <= 0:
         parser.error("need --persons >= 2, --objects >= 2 and --minutes > 0")
@@ -856,7 +858,7 @@ def main() -> None:
     print(
         f"relations benchmark: {P} persons × {N_JOINTS} joints, {O} objects, {FPS:.0f} Hz, "
         f"{minutes:g} min = {T:,} frames (seed {args.seed}); {os.cpu_count()} cores, "
-        "single process"
+        f"single process; {memory_note}"
     )
     print(
         f"  pairs: hand × object {len(pr['ho'])}, person × person {len(pr['pp'])} unordered "

@@ -52,6 +52,7 @@ from kg.grounding.online_engine import (
 )
 from kg.grounding.vocabulary import rcc8
 from kg.ntriples import chunked
+from kg.runtime import tune_memory
 from kg.vocab import ACT, QS, episode_graph
 from perception.trace import Entity, EpisodeInfo
 
@@ -153,6 +154,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
+    memory_note = tune_memory()
 
     n_frames = args.seconds * RATE
     table, ents, pairs, boards = entities()
@@ -248,7 +250,7 @@ def main() -> None:
         f"temporal benchmark: {args.seconds} s at {RATE} Hz = {n_frames:,} frames, "
         f"{len(pairs)} hand-object pairs (+{len(boards)} object-board, "
         f"{len(pairs)} approach, attached, moving series); seed {args.seed}; "
-        f"{os.cpu_count()} cores"
+        f"{os.cpu_count()} cores; {memory_note}"
     )
     print(f"  generate series    : {gen_s:7.2f} s   (not part of the temporal layer)")
     print(f"  timings: median of {args.repeat} runs after a warm-up on the first minute")

@@ -91,6 +91,9 @@ def main(quiet: bool) -> None:
     Ground qualitative spatio-temporal relations, fluents and interactions from perceived scenes
     (Suchan & Bhatt) and ask questions about them in SPARQL. Start with `scenekg demo`.
     """
+    from kg.runtime import tune_memory
+
+    tune_memory()
 
 
 @main.command()
