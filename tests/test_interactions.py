@@ -17,13 +17,12 @@ from factbuilders import entity_table, fact_table
 from kg.grounding.facts import Facts
 from kg.grounding.interactions import (
     DefinitionError,
-    _join_condition,
-    _join_condition_own,
     concat_facts,
     describe,
     evaluate,
     load_definitions,
 )
+from kg.grounding.matching import _join_condition, _join_condition_own
 from kg.resources import ontology_files
 from kg.vocab import ACT, QS
 

@@ -70,18 +70,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from kg.grounding.allen import CALCULUS as ALLEN
+from kg.grounding.definitions import FLUENT_ROLES, InteractionDefinition, RuleSet
 from kg.grounding.facts import MAX_ARGS, NO_ARG, EntityTable, Facts
 from kg.grounding.holds_in import holds_in
-from kg.grounding.interactions import (
-    FLUENT_ROLES,
-    Evaluation,
-    InteractionDefinition,
-    Matcher,
-    RuleSet,
-    concat_facts,
-    evaluate,
-)
+from kg.grounding.interactions import Evaluation, evaluate
 from kg.grounding.intervals import DEFAULT_CLOSE_GAPS_FRAMES, DEFAULT_MIN_FRAMES
+from kg.grounding.matching import Matcher, concat_facts
 from kg.grounding.online import OnlineHoldsIn
 from kg.grounding.permissions import (
     PermissionResult,

@@ -41,18 +41,10 @@ import numpy as np
 import rdflib
 from rdflib import URIRef
 
+from kg.grounding.definitions import PermissionDefinition, RuleSet, _qname, load_definitions
 from kg.grounding.facts import MAX_ARGS, NO_ARG, EntityTable, Facts
-from kg.grounding.interactions import (
-    Evaluation,
-    Matcher,
-    PermissionDefinition,
-    RuleSet,
-    _joint_keys,
-    _qname,
-    concat_facts,
-    evaluate,
-    load_definitions,
-)
+from kg.grounding.interactions import Evaluation, evaluate
+from kg.grounding.matching import Matcher, _joint_keys, concat_facts
 from kg.vocab import ACT
 
 try:  # the shared keyed interval algebra (issue #4 §1); own linear merges are the fallback
