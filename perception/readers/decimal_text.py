@@ -127,7 +127,8 @@ def parse_decimals(
     Raises
     ------
     NotDecimalTextError
-        At the first token that is not a decimal number (its byte offset in ``data``).
+        For a token that is not a decimal number, with its byte offset in ``data`` (the first
+        offending token of its kind in the first chunk that has one).
     """
     threads = workers or len(os.sched_getaffinity(0))
     if chunk_bytes < 1:
