@@ -13,7 +13,8 @@ when the user decided (the environment variable ``NUMPY_MADVISE_HUGEPAGE``, whic
 itself reads, always wins).
 
 The command-line interface and the benchmarks call :func:`tune_memory` once at start; library
-users may call it themselves. It never changes a computed value.
+users may call it themselves. It never changes a computed value. :func:`usable_cores` is the
+default width of the thread pools.
 """
 
 from __future__ import annotations
@@ -27,6 +28,13 @@ import numpy as np
 THP_DEFRAG = Path("/sys/kernel/mm/transparent_hugepage/defrag")
 #: Policies under which a fault in an madvised region compacts memory synchronously.
 _STALLING = frozenset({"always", "madvise"})
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the platform has one)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
 
 
 def thp_defrag_policy(path: Path = THP_DEFRAG) -> str | None:

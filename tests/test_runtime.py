@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kg.runtime import thp_defrag_policy, tune_memory
+from kg.runtime import thp_defrag_policy, tune_memory, usable_cores
 
 _CORE = getattr(np, "_core", None) or np.core
 
@@ -54,3 +54,10 @@ def test_the_users_environment_variable_wins(tmp_path, monkeypatch, restore_advi
     note = tune_memory(_policy_file(tmp_path, "[madvise]"))
     assert note == "numpy huge-page advice as NUMPY_MADVISE_HUGEPAGE=1"
     assert _CORE.multiarray._get_madvise_hugepage() is True
+
+
+def test_usable_cores_is_the_affinity_where_there_is_one():
+    import os
+
+    expected = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    assert usable_cores() == expected >= 1

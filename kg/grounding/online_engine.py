@@ -62,7 +62,6 @@ from __future__ import annotations
 
 import copy
 import itertools
-import os
 from collections.abc import Collection, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -83,6 +82,7 @@ from kg.grounding.permissions import (
     evaluate_permissions,
     plan_facts,
 )
+from kg.runtime import usable_cores
 from kg.vocab import ACT
 
 __all__ = [
@@ -189,7 +189,7 @@ def stream_facts(
         )
 
     names = list(streams)
-    width = min(len(names), workers or len(os.sched_getaffinity(0)))
+    width = min(len(names), workers or usable_cores())
     if width <= 1:
         parts = [one(n) for n in names]
     else:

@@ -35,10 +35,11 @@ work is numpy kernels, which release the GIL.
 from __future__ import annotations
 
 import itertools
-import os
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
+
+from kg.runtime import usable_cores
 
 #: Bytes per chunk: large enough that the per-chunk Python steps do not matter, small enough
 #: that a chunk's temporaries stay in the cache.
@@ -130,7 +131,7 @@ def parse_decimals(
         For a token that is not a decimal number, with its byte offset in ``data`` (the first
         offending token of its kind in the first chunk that has one).
     """
-    threads = workers or len(os.sched_getaffinity(0))
+    threads = workers or usable_cores()
     if chunk_bytes < 1:
         raise ValueError(f"chunk_bytes must be >= 1, got {chunk_bytes}")
     data = bytes(data)
