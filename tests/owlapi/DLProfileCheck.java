@@ -102,6 +102,18 @@ public final class DLProfileCheck {
      */
     static int check(File file, Map<IRI, IRI> mapping, List<String> lines)
             throws OWLOntologyCreationException {
+        OWLOntology ontology = load(file, mapping);
+        OWLProfileReport report = new OWL2DLProfile().checkOntology(ontology);
+        Set<String> sorted = new TreeSet<>();
+        for (OWLProfileViolation violation : report.getViolations()) {
+            sorted.add(violation.getClass().getSimpleName() + ": " + violation.toString().trim());
+        }
+        lines.addAll(sorted);
+        return ontology.importsClosure().mapToInt(OWLOntology::getAxiomCount).sum();
+    }
+
+    /** Loads one file in a fresh manager; imports only through the catalog mapping. */
+    static OWLOntology load(File file, Map<IRI, IRI> mapping) throws OWLOntologyCreationException {
         OWLOntologyManager manager = OWLManager.createOWLOntologyManager();
         List<IRI> unresolved = new ArrayList<>();
         // Replace the default mappers: the fallback would use the import IRI itself (network).
@@ -116,9 +128,8 @@ public final class DLProfileCheck {
         });
         OWLOntologyLoaderConfiguration config = new OWLOntologyLoaderConfiguration()
                 .setMissingImportHandlingStrategy(MissingImportHandlingStrategy.THROW_EXCEPTION);
-        OWLOntology ontology;
         try {
-            ontology = manager.loadOntologyFromOntologyDocument(new FileDocumentSource(file), config);
+            return manager.loadOntologyFromOntologyDocument(new FileDocumentSource(file), config);
         } catch (OWLOntologyCreationException | OWLRuntimeException e) {
             if (!unresolved.isEmpty()) {
                 throw new OWLOntologyCreationException(
@@ -126,12 +137,5 @@ public final class DLProfileCheck {
             }
             throw e;
         }
-        OWLProfileReport report = new OWL2DLProfile().checkOntology(ontology);
-        Set<String> sorted = new TreeSet<>();
-        for (OWLProfileViolation violation : report.getViolations()) {
-            sorted.add(violation.getClass().getSimpleName() + ": " + violation.toString().trim());
-        }
-        lines.addAll(sorted);
-        return ontology.importsClosure().mapToInt(OWLOntology::getAxiomCount).sum();
     }
 }

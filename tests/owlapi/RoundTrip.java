@@ -6,20 +6,14 @@ import java.util.Set;
 import java.util.regex.Pattern;
 import java.util.stream.Collectors;
 
-import org.semanticweb.owlapi.apibinding.OWLManager;
 import org.semanticweb.owlapi.formats.OWLXMLDocumentFormat;
 import org.semanticweb.owlapi.formats.PrefixDocumentFormat;
 import org.semanticweb.owlapi.formats.RDFXMLDocumentFormat;
-import org.semanticweb.owlapi.io.FileDocumentSource;
 import org.semanticweb.owlapi.model.IRI;
-import org.semanticweb.owlapi.model.MissingImportHandlingStrategy;
 import org.semanticweb.owlapi.model.OWLAnnotation;
 import org.semanticweb.owlapi.model.OWLDocumentFormat;
 import org.semanticweb.owlapi.model.OWLOntology;
 import org.semanticweb.owlapi.model.OWLOntologyCreationException;
-import org.semanticweb.owlapi.model.OWLOntologyIRIMapper;
-import org.semanticweb.owlapi.model.OWLOntologyLoaderConfiguration;
-import org.semanticweb.owlapi.model.OWLOntologyManager;
 import org.semanticweb.owlapi.model.OWLRuntimeException;
 
 /**
@@ -37,8 +31,6 @@ import org.semanticweb.owlapi.model.OWLRuntimeException;
  * 1 a difference, 2 a file or import could not be loaded, 64 bad usage.
  */
 public final class RoundTrip {
-
-    private static final String UNRESOLVED = "file:///nonexistent/scenekg-unresolved-import/";
 
     private static final Pattern ANONYMOUS = Pattern.compile("_:genid[0-9]+");
 
@@ -60,7 +52,7 @@ public final class RoundTrip {
             File file = new File(args[i]);
             String stem = file.getName().replaceFirst("\\.[^.]*$", "");
             try {
-                OWLOntology original = load(file, mapping);
+                OWLOntology original = DLProfileCheck.load(file, mapping);
                 OWLDocumentFormat[] formats = {new RDFXMLDocumentFormat(), new OWLXMLDocumentFormat()};
                 String[] suffixes = {".owl", ".owx"};
                 for (int k = 0; k < formats.length; k++) {
@@ -71,7 +63,7 @@ public final class RoundTrip {
                     }
                     File saved = new File(outdir, stem + suffixes[k]);
                     original.getOWLOntologyManager().saveOntology(original, format, IRI.create(saved.toURI()));
-                    OWLOntology reloaded = load(saved, mapping);
+                    OWLOntology reloaded = DLProfileCheck.load(saved, mapping);
                     boolean sameAxioms = canonical(original).equals(canonical(reloaded));
                     boolean sameAnnotations = annotations(original).equals(annotations(reloaded));
                     boolean equal = sameAxioms && sameAnnotations
@@ -123,31 +115,5 @@ public final class RoundTrip {
 
     private static Set<OWLAnnotation> annotations(OWLOntology ontology) {
         return ontology.annotations().collect(Collectors.toSet());
-    }
-
-    /** Loads one file in a fresh manager; imports only through the catalog mapping. */
-    static OWLOntology load(File file, Map<IRI, IRI> mapping) throws OWLOntologyCreationException {
-        OWLOntologyManager manager = OWLManager.createOWLOntologyManager();
-        List<IRI> unresolved = new ArrayList<>();
-        manager.getIRIMappers().clear();
-        manager.getIRIMappers().add((OWLOntologyIRIMapper) iri -> {
-            IRI local = mapping.get(iri);
-            if (local != null) {
-                return local;
-            }
-            unresolved.add(iri);
-            return IRI.create(UNRESOLVED + iri.toString().replaceAll("[^A-Za-z0-9._-]", "_"));
-        });
-        OWLOntologyLoaderConfiguration config = new OWLOntologyLoaderConfiguration()
-                .setMissingImportHandlingStrategy(MissingImportHandlingStrategy.THROW_EXCEPTION);
-        try {
-            return manager.loadOntologyFromOntologyDocument(new FileDocumentSource(file), config);
-        } catch (OWLOntologyCreationException | OWLRuntimeException e) {
-            if (!unresolved.isEmpty()) {
-                throw new OWLOntologyCreationException(
-                        "import(s) not mapped by the catalog (never fetched): " + unresolved, e);
-            }
-            throw e;
-        }
     }
 }
