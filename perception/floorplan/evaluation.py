@@ -40,6 +40,7 @@ from scipy import ndimage
 from scipy.optimize import linear_sum_assignment
 
 from perception.floorplan.model import FloorPlan, WallSegment
+from perception.label_overlap import label_iou
 
 
 class EvaluationError(ValueError):
@@ -446,19 +447,7 @@ def evaluate_segmentation(
     if ignore_gt_background:
         keep = gt != background
         pred, gt = pred[keep], gt[keep]
-    g_ids = np.unique(gt[gt != background])
-    p_ids = np.unique(pred[pred != background])
-    g_idx = np.searchsorted(g_ids, gt)
-    p_idx = np.searchsorted(p_ids, pred)
-    g_in = gt != background
-    p_in = pred != background
-    both = g_in & p_in
-    inter = np.zeros((len(g_ids), len(p_ids)))
-    np.add.at(inter, (g_idx[both], p_idx[both]), 1.0)
-    g_area = np.bincount(g_idx[g_in], minlength=len(g_ids)).astype(float)
-    p_area = np.bincount(p_idx[p_in], minlength=len(p_ids)).astype(float)
-    union = g_area[:, None] + p_area[None, :] - inter
-    iou = np.where(union > 0, inter / np.where(union > 0, union, 1.0), 0.0)
+    iou, g_ids, p_ids = label_iou(pred, gt, background=background)
     pairs = _assign(iou, 1e-12)
     ious = {int(g): 0.0 for g in g_ids}
     ious.update({int(g_ids[i]): float(iou[i, j]) for i, j in pairs})

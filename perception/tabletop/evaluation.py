@@ -15,9 +15,27 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from perception.label_overlap import label_iou
+
+
+class _Rates:
+    """Precision and recall from ``n_matched``, ``n_pred`` and ``n_true`` (NaN when 0)."""
+
+    n_pred: int
+    n_true: int
+    n_matched: int
+
+    @property
+    def precision(self) -> float:
+        return self.n_matched / self.n_pred if self.n_pred else float("nan")
+
+    @property
+    def recall(self) -> float:
+        return self.n_matched / self.n_true if self.n_true else float("nan")
+
 
 @dataclass(frozen=True)
-class ObjectMatch:
+class ObjectMatch(_Rates):
     """Matching of one frame.
 
     n_pred, n_true, n_matched : counts; iou : (n_true, n_pred) matrix; pairs : (n_matched, 2)
@@ -31,14 +49,6 @@ class ObjectMatch:
     pairs: np.ndarray
     matched_iou: np.ndarray
 
-    @property
-    def precision(self) -> float:
-        return self.n_matched / self.n_pred if self.n_pred else float("nan")
-
-    @property
-    def recall(self) -> float:
-        return self.n_matched / self.n_true if self.n_true else float("nan")
-
 
 def iou_matrix(pred: np.ndarray, true: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """IoU between each true object (labels ≥ 0 in ``true``) and each predicted object.
@@ -49,19 +59,7 @@ def iou_matrix(pred: np.ndarray, true: np.ndarray) -> tuple[np.ndarray, np.ndarr
     true = np.asarray(true, dtype=np.int64)
     if pred.shape != true.shape:
         raise ValueError(f"label arrays differ in shape: {pred.shape} vs {true.shape}")
-    t_ids = np.unique(true[true >= 0])
-    p_ids = np.unique(pred[pred >= 0])
-    ti = np.searchsorted(t_ids, true)
-    pi = np.searchsorted(p_ids, pred)
-    both = (true >= 0) & (pred >= 0)
-    inter = np.bincount(
-        ti[both] * len(p_ids) + pi[both], minlength=len(t_ids) * len(p_ids)
-    ).reshape(len(t_ids), len(p_ids))
-    t_size = np.bincount(ti[true >= 0], minlength=len(t_ids))
-    p_size = np.bincount(pi[pred >= 0], minlength=len(p_ids))
-    union = t_size[:, None] + p_size[None, :] - inter
-    iou = np.where(union > 0, inter / np.maximum(union, 1), 0.0)
-    return iou, t_ids, p_ids
+    return label_iou(pred, true)
 
 
 def match_objects(pred: np.ndarray, true: np.ndarray, iou_threshold: float = 0.5) -> ObjectMatch:
@@ -88,7 +86,7 @@ def mosd_objects(label: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class Summary:
+class Summary(_Rates):
     """Totals over frames: matched, predicted and true objects; precision, recall."""
 
     n_frames: int
@@ -96,14 +94,6 @@ class Summary:
     n_true: int
     n_matched: int
     mean_matched_iou: float
-
-    @property
-    def precision(self) -> float:
-        return self.n_matched / self.n_pred if self.n_pred else float("nan")
-
-    @property
-    def recall(self) -> float:
-        return self.n_matched / self.n_true if self.n_true else float("nan")
 
 
 def summarise(matches: list[ObjectMatch]) -> Summary:
