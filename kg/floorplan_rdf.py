@@ -115,32 +115,30 @@ def floorplan_lines(plan: FloorPlan, map_id: str, *, source: str = "") -> Iterat
         comment += f"; empty: {plan.reason}"
     yield f"{activity} {COMMENT} {string(comment)} ."
 
-    for s in plan.structures:
-        node, geom = iri(s.name), iri(s.name + "/geometry")
-        yield f"{node} {RDF_TYPE} {ref(_KIND_CLASS[s.kind])} ."
-        yield f"{node} {LABEL} {string(s.name)} ."
+    def feature(name: str, cls) -> Iterator[str]:
+        """The lines every map feature has: class, label, provenance, its geometry node."""
+        node = iri(name)
+        yield f"{node} {RDF_TYPE} {ref(cls)} ."
+        yield f"{node} {LABEL} {string(name)} ."
         yield f"{node} {PROV_GENERATED_BY} {activity} ."
-        yield f"{node} {GEO_HAS_GEOMETRY} {geom} ."
+        yield f"{node} {GEO_HAS_GEOMETRY} {iri(name + '/geometry')} ."
+
+    for s in plan.structures:
+        geom = iri(s.name + "/geometry")
+        yield from feature(s.name, _KIND_CLASS[s.kind])
         yield f"{geom} {RDF_TYPE} {ref(QS.Polygon)} ."
         yield from _wkt_lines(geom, wkt(s.polygon))
 
     for w in plan.walls:
-        node, geom = iri(w.name), iri(w.name + "/geometry")
-        yield f"{node} {RDF_TYPE} {ref(ACT.Wall)} ."
-        yield f"{node} {LABEL} {string(w.name)} ."
-        yield f"{node} {PROV_GENERATED_BY} {activity} ."
-        yield f"{node} {GEO_HAS_GEOMETRY} {geom} ."
-        yield from _segment_lines(geom, w.start, w.end)
+        yield from feature(w.name, ACT.Wall)
+        yield from _segment_lines(iri(w.name + "/geometry"), w.start, w.end)
 
     wall_lines = [LineString([w.start, w.end]) for w in plan.walls]
     for o in plan.openings:
-        node, geom = iri(o.name), iri(o.name + "/geometry")
+        node = iri(o.name)
         a, b = (iri(n) for n in o.between)
-        yield f"{node} {RDF_TYPE} {ref(ACT.Opening)} ."
-        yield f"{node} {LABEL} {string(o.name)} ."
-        yield f"{node} {PROV_GENERATED_BY} {activity} ."
-        yield f"{node} {GEO_HAS_GEOMETRY} {geom} ."
-        yield from _segment_lines(geom, o.start, o.end)
+        yield from feature(o.name, ACT.Opening)
+        yield from _segment_lines(iri(o.name + "/geometry"), o.start, o.end)
         yield f"{a} {ref(ACT.connectedTo)} {b} ."
         yield f"{a} {ref(ACT.connectsThrough)} {node} ."
         yield f"{b} {ref(ACT.connectsThrough)} {node} ."
