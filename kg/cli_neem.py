@@ -8,6 +8,7 @@ from pathlib import Path
 
 import click
 
+from kg.query_files import expand_iri
 from kg.store import StoreError
 from kg.vocab import ACT, PREFIXES
 
@@ -20,13 +21,8 @@ _FORMATS = ("ttl", "nt", "owl", "nq", "trig", "json")
 
 
 def _iri(value: str, option: str) -> str:
-    text = value.strip()
-    if text.startswith("<") and text.endswith(">"):
-        return text[1:-1]
-    prefix, sep, local = text.partition(":")
-    if sep and prefix in _PREFIXES and not local.startswith("//"):
-        return _PREFIXES[prefix] + local
-    if text.startswith(("http://", "https://", "urn:")):
+    text = expand_iri(value, _PREFIXES)
+    if text != value.strip() or text.startswith(("http://", "https://", "urn:")):
         return text
     raise click.BadParameter(
         f"{value!r} is not an IRI; use <https://…> or a prefix ({', '.join(sorted(_PREFIXES))})",

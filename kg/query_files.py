@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -161,13 +162,14 @@ def find_query(name_or_path: str) -> QueryFile:
     return parse_query_file(path)
 
 
-def _expand_iri(raw: str) -> str:
+def expand_iri(raw: str, prefixes: Mapping[str, str] = PREFIXES) -> str:
+    """``<iri>`` → ``iri``; ``prefix:local`` → the full IRI for a known prefix; else as given."""
     text = raw.strip()
     if text.startswith("<") and text.endswith(">"):
         return text[1:-1]
     prefix, sep, local = text.partition(":")
-    if sep and prefix in PREFIXES and not local.startswith("//"):
-        return PREFIXES[prefix] + local
+    if sep and prefix in prefixes and not local.startswith("//"):
+        return prefixes[prefix] + local
     return text
 
 
@@ -175,7 +177,7 @@ def parameter_value(param: Parameter, raw: str) -> object:
     """Turn a command-line string into the RDF term for ``param``."""
     try:
         if param.type == "iri":
-            iri = _expand_iri(raw)
+            iri = expand_iri(raw)
             if ":" not in iri:
                 raise ValueError("an IRI needs a scheme (https://…) or a known prefix (qs:…)")
             from kg.terms import to_oxigraph
