@@ -8,14 +8,15 @@ from pathlib import Path
 
 import click
 
+from kg.neem.narrative import DUL, SOMA
 from kg.query_files import expand_iri
 from kg.store import StoreError
 from kg.vocab import ACT, PREFIXES
 
 _PREFIXES = {
     **PREFIXES,
-    "dul": "http://www.ontologydesignpatterns.org/ont/dul/DUL.owl#",
-    "soma": "http://www.ease-crc.org/ont/SOMA.owl#",
+    "dul": str(DUL),
+    "soma": str(SOMA),
 }
 _FORMATS = ("ttl", "nt", "owl", "nq", "trig", "json")
 

@@ -32,6 +32,7 @@ from rdflib.namespace import OWL, SKOS
 from rdflib.plugins.parsers.notation3 import BadSyntax
 
 from kg.resources import ontology_files
+from kg.vocab import ACT, QS
 
 __all__ = [
     "OUR_NAMESPACES",
@@ -47,8 +48,6 @@ __all__ = [
     "undeclared_terms",
 ]
 
-QS = rdflib.Namespace("https://w3id.org/scenekg/ontology/qs#")
-ACT = rdflib.Namespace("https://w3id.org/scenekg/ontology/activities#")
 
 #: The term namespaces whose terms we own and therefore check strictly.
 OUR_NAMESPACES: tuple[str, ...] = (str(QS), str(ACT))
