@@ -13,14 +13,16 @@ token at a time and hold the GIL while they do: about 15 M tokens/s per core her
    are combined eight at a time with the SWAR multiply–shift steps (as in simdjson's
    ``parse_eight_digits_unrolled``) into the integer ``m'`` of all its digits, the point read
    as a zero digit; the point's column ``f`` (digits after it) comes from the ``0x80`` bit's
-   position, and the true mantissa is ``m = (m' - m' % 10**f) / 10 + m' % 10**f``;
-3. the value is ``±m / 10**f``;
-4. tokens this does not cover — an exponent (``7.2E-05``), more than 16 characters, a mantissa
+   position. With ``r = m' % 10**f`` (the digits right of the point) the true mantissa ``m``
+   satisfies ``10 m = m' + 9 r``;
+3. the value is ``±(m' + 9 r) / 10**(f + 1)`` (``±m'`` without a point);
+4. tokens this does not cover — an exponent (``7.2E-05``), more than 16 characters, ``10 m``
    of 2**53 or more (NTU's 17-digit body IDs) — are converted one by one with ``float``: a
    handful per frame.
 
-**Exactness.** ``m`` is an exact integer below 2**53 and ``10**f`` is exact (``f <= 15``), so
-the one IEEE division is correctly rounded: the result is the correctly rounded value of the
+**Exactness.** ``10 m`` is an exact integer below 2**53 (uint64 arithmetic, then an exact
+conversion) and ``10**(f + 1)`` is exact (``f <= 15``), so the one IEEE division is correctly
+rounded: the result is the correctly rounded value of the
 decimal, which is what ``strtod`` and ``float`` return — bit-identical (``-0`` gives ``-0.0``).
 
 **Refused** (:class:`NotDecimalTextError`, with the byte offset): a byte that is not part of a
