@@ -16,7 +16,8 @@ down. Ground truth: per-frame object boxes and the scripted interaction interval
 
 :func:`make_long_recording` — many persons (default 6) for a long time (default 10 minutes),
 each repeating reach / pick up / put down cycles with its own object; one person leaves and
-re-enters. Vectorised over frames (keyframe interpolation), for the parsing benchmark.
+re-enters. Every object rests with its footprint inside the table top (``TABLE_EDGE_MARGIN_M``
+from the edge). Vectorised over frames (keyframe interpolation), for the parsing benchmark.
 
 Sensor model (seeded): white Gaussian jitter of every joint (:class:`SensorNoise`), runs of
 *untracked* hand joints (state 0, position meaningless), isolated *inferred* joints (state 1,
@@ -44,6 +45,8 @@ FLOOR_Y_M = -1.0
 TABLE_TOP_Y_M = -0.10  # a 0.90 m kitchen counter
 TABLE_Z_M = 2.6
 TABLE_HALF_M = (0.6, 0.0125, 0.4)  # x, y (top board), z
+#: An object at rest stands with its whole footprint at least this far inside the table's edge.
+TABLE_EDGE_MARGIN_M = 0.03
 UPPER_ARM_M = 0.28
 FOREARM_M = 0.26
 HAND_M = 0.08  # wrist to hand centre
@@ -255,6 +258,21 @@ def _on_table(obj: SyntheticObject, x: float, z: float) -> np.ndarray:
     return np.array([x, TABLE_TOP_Y_M + obj.half_size[1], z])
 
 
+def _check_on_top(obj: SyntheticObject, *places: np.ndarray) -> None:
+    """Every resting place of ``obj`` keeps its footprint ``TABLE_EDGE_MARGIN_M`` inside the
+    top (an object over the edge would fall, and segmentation rightly ignores it)."""
+    for p in places:
+        off = np.abs([p[0], p[2] - TABLE_Z_M]) + np.array(obj.half_size)[[0, 2]]
+        if (off > np.array(TABLE_HALF_M)[[0, 2]] - TABLE_EDGE_MARGIN_M).any():
+            raise ValueError(f"{obj.name} at x={p[0]:.3f}, z={p[2]:.3f} m is not on the table")
+
+
+#: Half axes (x, z) of the ellipse the long recording's objects stand on, and how far behind
+#: its object each person stands (m): within the top and within reach of the arm.
+_LONG_RING_M = np.array([0.42, 0.25])
+_LONG_REACH_M = 0.28
+
+
 def _grip(obj: SyntheticObject) -> np.ndarray:
     """Hand centre minus object centre while holding it (from above)."""
     return np.array([0.0, obj.half_size[1] + GRIP_GAP_M, 0.0])
@@ -287,6 +305,8 @@ def make_skeleton_scene(
     c_hand[1] = TABLE_TOP_Y_M + 0.25
     c1 = _on_table(cup, 0.30, TABLE_Z_M + 0.05)
     k0, k1 = _on_table(knife, 0.30, TABLE_Z_M + 0.15), _on_table(knife, 0.40, TABLE_Z_M - 0.05)
+    for obj, places in ((bread, (b0, b1)), (cup, (c0, c1)), (knife, (k0, k1))):
+        _check_on_top(obj, *places)
     up = np.array([0.0, 0.15, 0.0])
     bread_c = keyframe_track(n, [(0, b0), (60, b0), (80, b0 + up), (118, b1 + up), (126, b1)])
     cup_c = keyframe_track(
@@ -365,15 +385,19 @@ def make_long_recording(
     objects, centres, inter = [], [], []
     hand_idx = body_model().joint_index("HandRight")
     for i, a in enumerate(angles):
-        pos = (0.70 * np.cos(a), TABLE_Z_M + 0.70 * np.sin(a))
-        facing = np.array([-np.cos(a), 0.0, -np.sin(a)])
+        radial = np.array([np.cos(a), np.sin(a)])
+        # objects on an ellipse inside the (longer than deep) top, each person _LONG_REACH_M
+        # behind its object, so that every place is on the table and within arm's reach
+        place = _LONG_RING_M * radial
+        pos = tuple(place + _LONG_REACH_M * radial + (0.0, TABLE_Z_M))
+        facing = np.array([-radial[0], 0.0, -radial[1]])
         joints = _body(pos, facing, n)
         kind = _OBJECTS[i % len(_OBJECTS)]
         obj = SyntheticObject(f"{kind.kind}_{i + 1}", kind.kind, kind.colour_name, kind.rgb,
                               kind.half_size)  # fmt: skip
-        near = np.array([0.42 * np.cos(a), 0.0, TABLE_Z_M + 0.42 * np.sin(a)])
-        p0 = _on_table(obj, near[0], near[2])
+        p0 = _on_table(obj, place[0], TABLE_Z_M + place[1])
         p1 = p0 + np.array([-0.15 * np.sin(a), 0.0, 0.15 * np.cos(a)])
+        _check_on_top(obj, p0, p1)
         rest = joints[0, hand_idx]
         grip, lift = _grip(obj), np.array([0.0, 0.12, 0.0])
         hand_keys, obj_keys = [(0, rest)], [(0, p0)]

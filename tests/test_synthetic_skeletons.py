@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from perception.body_model import body_model
 from perception.readers import read_ntu_skeleton
 from perception.synthetic_skeletons import (
     FOREARM_M,
+    GRIP_GAP_M,
+    TABLE_EDGE_MARGIN_M,
+    TABLE_HALF_M,
+    TABLE_Z_M,
     UPPER_ARM_M,
     SensorNoise,
     make_long_recording,
@@ -65,3 +70,20 @@ def test_long_recording_shape_and_ntu_round_trip(tmp_path):
     assert back.person_ids == rec.person_ids
     assert np.array_equal(np.isfinite(back.joints), np.isfinite(rec.joints))
     assert np.nanmax(np.abs(back.joints - rec.joints)) < 1e-5
+
+
+@pytest.mark.parametrize("persons", [1, 2, 3, 4, 5, 6])
+def test_long_recording_objects_stay_on_the_table_and_within_reach(persons):
+    s = make_long_recording(duration_s=30.0, n_persons=persons)
+    c, half = s.object_centres, s.object_half_sizes
+    # every footprint, at every frame, held or not, is over the top and clear of its edge
+    reach_x = np.abs(c[..., 0]) + half[:, 0]
+    reach_z = np.abs(c[..., 2] - TABLE_Z_M) + half[:, 2]
+    assert reach_x.max() <= TABLE_HALF_M[0] - TABLE_EDGE_MARGIN_M + 1e-9
+    assert reach_z.max() <= TABLE_HALF_M[2] - TABLE_EDGE_MARGIN_M + 1e-9
+    # and the hand is where it grips the object when each pick-up begins (not stopped short)
+    hand = body_model().joint_index("HandRight")
+    for it in (i for i in s.interactions if i.type == "pick_up"):
+        top = c[it.begin, it.person] + (0.0, half[it.person, 1], 0.0)
+        gap = s.truth_joints[it.begin, it.person, hand] - top
+        assert np.allclose(gap, (0.0, GRIP_GAP_M, 0.0), atol=1e-9)
