@@ -354,7 +354,9 @@ def recording_trace(
             )
         sensors[clouds.frame] = "RGB-D camera: tabletop segmentation of its point clouds"
         if segs:
-            tracks = track_sequence(segs, params.tracking, hands if hands.shape[1] else None)
+            tracks = track_sequence(
+                segs, params.tracking, hands if hands.shape[1] else None, cloud_times
+            )
             seen = tracks.valid.sum(axis=0)
             keep = np.flatnonzero(seen >= params.min_track_detections)
             report.spurious_tracks = int(len(seen) - len(keep))

@@ -55,7 +55,10 @@ def test_identities_survive_the_occlusion(tracked):
 
 
 def test_tracker_rules():
-    tr = ObjectTracker(TrackingParams(max_missed_frames=2, max_distance_m=0.1))
+    # 1 Hz: a track unseen for more than 2 s ends; within 0.1 m, plus 0.01 m per unseen second
+    tr = ObjectTracker(
+        TrackingParams(max_missed_s=2.5, max_distance_m=0.1, growth_m_per_s=0.01, frame_rate_hz=1)
+    )
     lab = np.array([[50, 40, 20], [60, -30, 30]], float)
     r0 = tr.update([[0, 0, 1], [0.5, 0, 1]], lab)
     assert r0.ids.tolist() == [0, 1] and r0.new == (0, 1)
@@ -72,3 +75,39 @@ def test_tracker_rules():
     assert r6.ids.tolist() == [3]
     with pytest.raises(ValueError, match="frame 7"):
         tr.update([[0, 0, np.nan]], lab[:1])
+
+
+def test_gate_grows_with_unseen_time_not_frames():
+    """The same 0.25 m move, hidden 1 s: found again at 1 Hz (1 frame) and at 30 Hz (30)."""
+    lab = np.array([[50.0, 40.0, 20.0]])
+    for rate in (1.0, 30.0):
+        tr = ObjectTracker(TrackingParams(frame_rate_hz=rate))
+        first = tr.update([[0.0, 0.0, 1.0]], lab)
+        for _ in range(round(rate) - 1):
+            tr.update(np.zeros((0, 3)), np.zeros((0, 3)))
+        again = tr.update([[0.25, 0.0, 1.0]], lab)
+        assert again.ids.tolist() == first.ids.tolist(), rate
+    tr = ObjectTracker()  # beyond max_gate_m, however long it was unseen: another object
+    tr.update([[0.0, 0.0, 1.0]], lab)
+    assert tr.update([[0.9, 0.0, 1.0]], lab, time=5.0).new == (1,)
+
+
+def test_times_must_increase():
+    tr = ObjectTracker()
+    tr.update(np.zeros((0, 3)), np.zeros((0, 3)), time=2.0)
+    with pytest.raises(ValueError, match=r"frame 1: time 2\.000000 s is not after"):
+        tr.update(np.zeros((0, 3)), np.zeros((0, 3)), time=2.0)
+
+
+def test_a_carried_object_put_down_between_frames_keeps_its_identity():
+    """At a low rate the hand takes the object away, puts it down 0.3 m on and withdraws, all
+    between two frames; it is found on the hand's path, so it is the same object."""
+    lab = np.array([[50.0, 40.0, 20.0]])
+    tr = ObjectTracker(TrackingParams(frame_rate_hz=1.0, growth_m_per_s=0.0))
+    nothing = np.zeros((0, 3))
+    start = tr.update([[0.0, 0.0, 1.0]], lab, [[0.0, 0.05, 1.0]])  # hand at the object
+    tr.update(nothing, nothing, [[0.15, 0.05, 1.0]])  # hidden, carried
+    tr.update(nothing, nothing, [[0.30, 0.05, 1.0]])
+    tr.update(nothing, nothing, [[0.30, 0.30, 0.6]])  # the hand withdrew, the object stayed
+    found = tr.update([[0.30, 0.0, 1.0]], lab, [[0.30, 0.30, 0.6]])
+    assert found.ids.tolist() == start.ids.tolist() and found.new == ()

@@ -85,25 +85,28 @@ class SegmentationParams:
 
 @dataclass(frozen=True)
 class TrackingParams:
-    """Identity tracking across frames (``tracking.ObjectTracker``).
+    """Identity tracking across frames (``tracking.ObjectTracker``), in metres and seconds so
+    that the same values hold at any cloud rate (30 Hz from a Kinect, 1 Hz from a robot).
 
     cost = ‖Δcentroid‖ / position_scale_m + ΔE / colour_scale, minimised one-to-one (Hungarian).
-    A pair is allowed only if ‖Δcentroid‖ ≤ max_distance_m + growth_m_per_missed_frame × (frames
-    the track has been unseen) and ΔE ≤ max_colour_delta_e (weighted ΔE of ``colour.delta_e``).
-    A track not seen for more than max_missed_frames frames ends; until then it keeps its
-    identity (an object hidden by a hand for a few frames is the same object afterwards).
-    min_hits : frames a new track must be seen before it is reported as confirmed.
+    A pair is allowed only if ‖Δcentroid‖ ≤ min(max_distance_m + growth_m_per_s × (seconds
+    since the track was last seen), max_gate_m) — an object unseen for longer may have been
+    moved further by the hand that hid it — and ΔE ≤ max_colour_delta_e (weighted ΔE of
+    ``colour.delta_e``). A track not seen for more than max_missed_s seconds ends; until then it
+    keeps its identity (an object hidden by a hand or a person is the same object afterwards).
+    frame_rate_hz : the rate assumed when frames come without their times.
     carry_distance_m : a track whose object was last seen within this distance (m) of a tracked
     hand is predicted to move with that hand while it is unseen or moving (a held object);
-    a detection may match either that prediction or the last seen position.
+    a detection may match the last seen position or any point of that carry path.
     """
 
     position_scale_m: float = 0.05
     colour_scale: float = 10.0
     max_distance_m: float = 0.10
-    growth_m_per_missed_frame: float = 0.02
+    growth_m_per_s: float = 0.6
+    max_gate_m: float = 0.75
     max_colour_delta_e: float = 30.0
     lightness_weight: float = 2.0
-    max_missed_frames: int = 30
-    min_hits: int = 1
+    max_missed_s: float = 10.0
+    frame_rate_hz: float = 30.0
     carry_distance_m: float = 0.15

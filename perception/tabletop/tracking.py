@@ -5,17 +5,21 @@ live tracks by the Hungarian method (``scipy.optimize.linear_sum_assignment``; K
 
     cost = ‖c_track − c_det‖ / position_scale_m + ΔE(track, det) / colour_scale,
 
-where only gated pairs are allowed: ‖Δc‖ ≤ max_distance_m + growth_m_per_missed_frame · missed
-(the longer a track is unseen, the further its object may have been moved — by the hand that
-hid it) and ΔE ≤ max_colour_delta_e. An unmatched detection starts a new track; an unmatched
-track is *occluded* and keeps its identity for up to ``max_missed_frames`` frames, then ends.
-Parameters: ``params.TrackingParams``.
+where only gated pairs are allowed: ‖Δc‖ ≤ min(max_distance_m + growth_m_per_s · Δt, max_gate_m)
+with Δt the seconds since the track was last seen (the longer a track is unseen, the further
+its object may have been moved — by the hand that hid it; in seconds, not frames, so that a
+1 Hz cloud stream and a 30 Hz one are tracked alike) and ΔE ≤ max_colour_delta_e. An unmatched
+detection starts a new track; an unmatched track is *occluded* and keeps its identity for up
+to ``max_missed_s`` seconds, then ends. Parameters: ``params.TrackingParams``.
 
 Held objects. Given the tracked hands of each frame (a fixed set of hand slots, NaN where a
 hand is not seen), a track whose object was last seen within ``carry_distance_m`` of a hand is
 predicted to have moved with that hand since (the hand that hides an object while carrying it
-is the reason it is unseen); ``‖Δc‖`` is then the distance to the nearer of the prediction and
-the last seen position, so an object the hand merely passed is still found where it was.
+is the reason it is unseen); ``‖Δc‖`` is then the distance to the nearest of the last seen
+position and the *carry path* — the polyline of predictions since, which the object followed
+until the hand put it down — so an object the hand merely passed is still found where it was,
+and one put down on the way and left there when the hand withdrew (between two frames, at a
+low cloud rate) is found where it was left.
 When such a hidden, carried object is found again where its hand took it, the frames between
 are *inferred*: :func:`track_sequence` fills them with the hand-following prediction up to the
 frame where it comes closest to where the object was found again, and with that place after
@@ -51,8 +55,8 @@ class FrameTracks:
 
     ids : (K,) int64 — the track id of each detection of the frame (row order of the input)
     new : ids that started in this frame
-    occluded : ids not seen in this frame but kept (missed ≤ max_missed_frames)
-    ended : ids dropped in this frame (unseen for longer than max_missed_frames)
+    occluded : ids not seen in this frame but kept (unseen for at most max_missed_s)
+    ended : ids dropped in this frame (unseen for longer than max_missed_s)
     """
 
     frame: int
@@ -71,11 +75,13 @@ class ObjectTracker:
         self._centre = np.zeros((0, 3))
         self._seen_centre = np.zeros((0, 3))  # where each track was last detected
         self._lab = np.zeros((0, 3))
-        self._missed = np.zeros(0, dtype=np.int64)
+        self._seen_at = np.zeros(0)  # when each track was last detected (s)
         self._carrier = np.zeros(0, dtype=np.int64)  # hand slot carrying the track, -1 none
         self._carrier_at = np.zeros((0, 3))  # that hand's position when last updated
+        self._path: list[np.ndarray] = []  # each track's carry path since it was last seen
         self._next_id = 0
         self._frame = -1
+        self._time = -np.inf
         #: (ids, predicted centres, carried) of the live tracks before the last update
         self.last_prediction: tuple[np.ndarray, np.ndarray, np.ndarray] = (
             np.zeros(0, dtype=np.int64),
@@ -111,14 +117,28 @@ class ObjectTracker:
         return np.where(near, slot, -1).astype(np.int64), np.where(near[:, None], hands[slot], 0.0)
 
     def update(
-        self, centroids: np.ndarray, lab: np.ndarray, hands: np.ndarray | None = None
+        self,
+        centroids: np.ndarray,
+        lab: np.ndarray,
+        hands: np.ndarray | None = None,
+        *,
+        time: float | None = None,
     ) -> FrameTracks:
         """Assign ids to this frame's detections: (K, 3) centroids (m), (K, 3) CIELAB; ``hands``
-        (H, 3): this frame's tracked hand positions in fixed slots (NaN = not seen)."""
+        (H, 3): this frame's tracked hand positions in fixed slots (NaN = not seen); ``time``:
+        the frame's time (s; later than the previous frame's), by default ``frame_rate_hz``
+        after it."""
         p = self.params
         if hands is not None:
             hands = np.asarray(hands, dtype=np.float64).reshape(-1, 3)
         self._frame += 1
+        now = self._frame / p.frame_rate_hz if time is None else float(time)
+        if not now > self._time:
+            raise ValueError(
+                f"frame {self._frame}: time {now:.6f} s is not after the previous frame's "
+                f"({self._time:.6f} s); give the frames in time order"
+            )
+        self._time = now
         det_c = np.asarray(centroids, dtype=np.float64).reshape(-1, 3)
         det_l = np.asarray(lab, dtype=np.float64).reshape(-1, 3)
         if len(det_c) != len(det_l):
@@ -131,15 +151,21 @@ class ObjectTracker:
         det_track = np.full(k, -1, dtype=np.int64)  # index into the live tracks
         predicted = self._predict(hands)
         self.last_prediction = (self._ids.copy(), predicted.copy(), self._carrier >= 0)
+        carried = self._carrier >= 0
+        paths = [
+            np.vstack([path, predicted[i]]) if carried[i] else path
+            for i, path in enumerate(self._path)
+        ]
         if k and t:
-            dist = np.minimum(
-                np.linalg.norm(self._seen_centre[:, None, :] - det_c[None], axis=2),
-                np.linalg.norm(predicted[:, None, :] - det_c[None], axis=2),
-            )
+            dist = np.linalg.norm(self._seen_centre[:, None, :] - det_c[None], axis=2)
+            for i, path in enumerate(paths):
+                if len(path) > 1:  # path[0] is where the track was last seen
+                    dist[i] = distance_to_path(path, det_c)
             de = delta_e(self._lab, det_l, p.lightness_weight)
-            gate = (
-                dist <= (p.max_distance_m + p.growth_m_per_missed_frame * self._missed)[:, None]
-            ) & (de <= p.max_colour_delta_e)
+            reach = np.minimum(
+                p.max_distance_m + p.growth_m_per_s * (now - self._seen_at), p.max_gate_m
+            )
+            gate = (dist <= reach[:, None]) & (de <= p.max_colour_delta_e)
             cost = np.where(gate, dist / p.position_scale_m + de / p.colour_scale, _BLOCKED)
             from scipy.optimize import linear_sum_assignment
 
@@ -155,8 +181,8 @@ class ObjectTracker:
         self._seen_centre[det_track[matched]] = det_c[matched]
         self._carrier, self._carrier_at = self._carriers(self._centre, hands)
         self._lab[det_track[matched]] = det_l[matched]
-        self._missed[seen] = 0
-        self._missed[~seen] += 1
+        self._seen_at[seen] = now
+        self._path = [self._centre[i : i + 1].copy() if seen[i] else paths[i] for i in range(t)]
         ids = np.full(k, -1, dtype=np.int64)
         ids[matched] = self._ids[det_track[matched]]
         # new tracks
@@ -164,7 +190,7 @@ class ObjectTracker:
         new_ids = np.arange(self._next_id, self._next_id + n_new, dtype=np.int64)
         self._next_id += n_new
         ids[~matched] = new_ids
-        ended_mask = self._missed > p.max_missed_frames
+        ended_mask = now - self._seen_at > p.max_missed_s
         occluded = tuple(int(i) for i in self._ids[~seen & ~ended_mask])
         ended = tuple(int(i) for i in self._ids[ended_mask])
         keep = ~ended_mask
@@ -172,11 +198,24 @@ class ObjectTracker:
         self._centre = np.concatenate([self._centre[keep], det_c[~matched]])
         self._seen_centre = np.concatenate([self._seen_centre[keep], det_c[~matched]])
         self._lab = np.concatenate([self._lab[keep], det_l[~matched]])
-        self._missed = np.concatenate([self._missed[keep], np.zeros(n_new, dtype=np.int64)])
+        self._seen_at = np.concatenate([self._seen_at[keep], np.full(n_new, now)])
         new_carrier, new_at = self._carriers(det_c[~matched], hands)
         self._carrier = np.concatenate([self._carrier[keep], new_carrier])
         self._carrier_at = np.concatenate([self._carrier_at[keep], new_at])
+        self._path = [pa for pa, k_ in zip(self._path, keep.tolist(), strict=True) if k_]
+        self._path += [c[None].copy() for c in det_c[~matched]]
         return FrameTracks(self._frame, ids, tuple(int(i) for i in new_ids), occluded, ended)
+
+
+def distance_to_path(path: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Distance (m) of each of ``points`` (K, 3) to the polyline ``path`` (P, 3), P >= 1."""
+    if len(path) == 1:
+        return np.linalg.norm(points - path[0], axis=1)
+    a, ab = path[:-1], np.diff(path, axis=0)  # segments a → a + ab
+    length2 = np.maximum((ab**2).sum(axis=1), 1e-18)
+    u = np.clip(((points[:, None, :] - a[None]) * ab[None]).sum(axis=2) / length2, 0.0, 1.0)
+    nearest = a[None] + u[..., None] * ab[None]
+    return np.linalg.norm(points[:, None, :] - nearest, axis=2).min(axis=1)
 
 
 @dataclass(frozen=True)
@@ -204,12 +243,16 @@ def track_sequence(
     frames: Sequence[FrameSegmentation],
     params: TrackingParams = DEFAULT_TRACKING,
     hands: np.ndarray | None = None,
+    times: np.ndarray | None = None,
 ) -> TrackArrays:
     """Track the objects of consecutive frame segmentations (module docstring); ``hands``
-    (n_frames, H, 3) are the tracked hands of each frame in fixed slots (NaN = not seen)."""
+    (n_frames, H, 3) are the tracked hands of each frame in fixed slots (NaN = not seen);
+    ``times`` (n_frames,) their times in s, increasing (default ``params.frame_rate_hz``)."""
     tracker = ObjectTracker(params)
     if hands is not None and len(hands) != len(frames):
         raise ValueError(f"hands are given for {len(hands)} frames, not {len(frames)}")
+    if times is not None and len(times) != len(frames):
+        raise ValueError(f"times are given for {len(times)} frames, not {len(frames)}")
     reports, predictions = [], []
     for i, f in enumerate(frames):
         reports.append(
@@ -217,6 +260,7 @@ def track_sequence(
                 f.objects.centroid,
                 f.objects.colour.lab_median,
                 None if hands is None else hands[i],
+                time=None if times is None else float(times[i]),
             )
         )
         predictions.append(tracker.last_prediction)
