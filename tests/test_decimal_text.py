@@ -10,7 +10,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from perception.readers.decimal_text import NotDecimalTextError, parse_decimals
+from perception.readers.decimal_text import (
+    NotDecimalTextError,
+    parse_decimal_text,
+    parse_decimals,
+)
 
 
 def _bits(x: np.ndarray) -> np.ndarray:
@@ -84,6 +88,24 @@ def test_every_chunking_and_thread_count_agree():
         for workers in (1, 2, 4):
             got = parse_decimals(text, workers=workers, chunk_bytes=chunk)
             assert np.array_equal(_bits(got), _bits(ref)), (chunk, workers)
+
+
+def test_verbatim_text_of_the_tokens_converted_one_by_one():
+    """Tokens a float64 may not hold (17-digit IDs, exponents, long ones) keep their text, at
+    their global index, whatever the chunking and the threads."""
+    long_ids = [72057594037931648 + 4 * k for k in range(40)]
+    rows = [f"{i} 0 1 0.25 -7.257856E-05 {'9' * 20} 3.5" for i in long_ids]
+    text = "\n".join(rows).encode()
+    verbatim_cols = (0, 4, 5)
+    expect = [k * 7 + c for k in range(len(rows)) for c in verbatim_cols]
+    for chunk, workers in ((1 << 20, 1), (13, 2), (200, 3)):
+        got = parse_decimal_text(text, chunk_bytes=chunk, workers=workers)
+        assert got.verbatim_index.tolist() == expect
+        assert got.verbatim == tuple(text.split()[i] for i in expect)
+        ids = got.text_of(np.arange(len(rows)) * 7)
+        assert [int(t) for t in ids] == long_ids  # exact, where float64 rounds them
+        assert got.text_of(np.array([1, 3, 6])) == [None, None, None]  # short, converted exactly
+        assert np.array_equal(_bits(got.values), _bits(_reference(text)))
 
 
 def test_empty_and_blank():

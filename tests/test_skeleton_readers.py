@@ -171,6 +171,17 @@ def test_ntu_bad_header(tmp_path):
         read_ntu_skeleton(path)
 
 
+@pytest.mark.parametrize("ids", [("72057594037944734", "72057594037944738"), ("7", "11")])
+def test_ntu_body_ids_are_exact_long_or_short(scene, tmp_path, ids):
+    """17-digit IDs 4 apart (the parser keeps their text) and short ones (read from the
+    body-info lines) are both the persons' identities, verbatim."""
+    rec = scene.recording()
+    rec = rec.__class__(**{**rec.__dict__, "person_ids": ids})
+    back = read_ntu_skeleton(write_ntu_skeleton(tmp_path / "ids.skeleton", rec))
+    assert back.person_ids == ids and back.report.frames_skipped == 0
+    assert np.array_equal(back.present, rec.present)
+
+
 def test_ntu_writer_needs_integer_ids(scene, tmp_path):
     rec = scene.recording()
     rec = rec.__class__(**{**rec.__dict__, "person_ids": ("a", "b")})

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import itertools
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -109,13 +110,52 @@ class NotDecimalTextError(ValueError):
         self.reason = reason
 
 
+@dataclass(frozen=True)
+class DecimalText:
+    """The numbers of a text, and the verbatim text of those converted one by one.
+
+    values : (n,) float64, every token in order
+    verbatim_index : (m,) int64, ascending — the tokens converted with ``float`` (an exponent,
+        more than 16 characters, or ``10 m >= 2**53``), whose text may say more than a float64
+        holds (e.g. a 17-digit integer ID)
+    verbatim : their text, in the same order
+    """
+
+    values: np.ndarray
+    verbatim_index: np.ndarray
+    verbatim: tuple[bytes, ...]
+
+    def text_of(self, index: np.ndarray) -> list[bytes | None]:
+        """The verbatim text of each token of ``index`` (None where it was not kept)."""
+        index = np.asarray(index, dtype=np.int64)
+        at = np.searchsorted(self.verbatim_index, index)
+        found = at < self.verbatim_index.size
+        found[found] = self.verbatim_index[at[found]] == index[found]
+        return [
+            self.verbatim[a] if f else None
+            for a, f in zip(at.tolist(), found.tolist(), strict=True)
+        ]
+
+
 def parse_decimals(
     data: bytes | bytearray | memoryview,
     *,
     workers: int | None = None,
     chunk_bytes: int = DEFAULT_CHUNK_BYTES,
 ) -> np.ndarray:
-    """Every whitespace-separated decimal number of ``data``, in order, as float64.
+    """Every whitespace-separated decimal number of ``data``, in order, as float64 (the values
+    of :func:`parse_decimal_text`, which documents the parameters and errors)."""
+    return parse_decimal_text(data, workers=workers, chunk_bytes=chunk_bytes).values
+
+
+def parse_decimal_text(
+    data: bytes | bytearray | memoryview,
+    *,
+    workers: int | None = None,
+    chunk_bytes: int = DEFAULT_CHUNK_BYTES,
+) -> DecimalText:
+    """Every whitespace-separated decimal number of ``data``, in order, as float64, with the
+    verbatim text of the tokens converted one by one.
 
     Parameters
     ----------
@@ -145,7 +185,14 @@ def parse_decimals(
     else:
         with ThreadPoolExecutor(max_workers=width) as pool:
             parts = list(pool.map(lambda se: _parse_chunk(data, *se), spans))
-    return np.concatenate(parts) if parts else np.zeros(0)
+    if not parts:
+        return DecimalText(np.zeros(0), np.zeros(0, dtype=np.int64), ())
+    first = np.cumsum([0] + [p[0].size for p in parts[:-1]])
+    return DecimalText(
+        np.concatenate([p[0] for p in parts]),
+        np.concatenate([p[1] + f for p, f in zip(parts, first.tolist(), strict=True)]),
+        tuple(itertools.chain.from_iterable(p[2] for p in parts)),
+    )
 
 
 def _chunk_bounds(data: bytes, chunk_bytes: int) -> list[int]:
@@ -161,10 +208,14 @@ def _chunk_bounds(data: bytes, chunk_bytes: int) -> list[int]:
     return out
 
 
-def _parse_chunk(data: bytes, s: int, e: int) -> np.ndarray:
+_NOTHING = (np.zeros(0), np.zeros(0, dtype=np.int64), [])
+
+
+def _parse_chunk(data: bytes, s: int, e: int) -> tuple[np.ndarray, np.ndarray, list[bytes]]:
+    """Values of the chunk ``data[s:e]``, and the index and text of its one-by-one tokens."""
     text = data[s:e]
     if not text:
-        return np.zeros(0)
+        return _NOTHING
     cls = np.frombuffer(text.translate(_CLASS), dtype=np.uint8)
     if (cls == _OTHER).any():
         i = int(np.argmax(cls == _OTHER))
@@ -177,7 +228,7 @@ def _parse_chunk(data: bytes, s: int, e: int) -> np.ndarray:
     starts, ends = edges[0::2], edges[1::2]
     n = starts.size
     if n == 0:
-        return np.zeros(0)
+        return _NOTHING
     length = ends - starts
     single = length > _WORD_CHARS
     exp_marks = np.flatnonzero(cls == _EXP) if (cls == _EXP).any() else None
@@ -235,13 +286,16 @@ def _parse_chunk(data: bytes, s: int, e: int) -> np.ndarray:
     frac += has_point
     out /= np.take(_POW10, frac)
     np.negative(out, out=out, where=first == _MINUS)
-    for j in np.flatnonzero(single).tolist():  # exponents, long tokens: the standard conversion
+    ones = np.flatnonzero(single)
+    verbatim = []
+    for j in ones.tolist():  # exponents, long tokens: the standard conversion
         token = text[starts[j] : ends[j]]
         try:
             out[j] = float(token)
         except ValueError:
             raise NotDecimalTextError(s + int(starts[j]), f"{token!r} is not a number") from None
-    return out
+        verbatim.append(token)
+    return out, ones, verbatim
 
 
 def _eight_digits(w: np.ndarray) -> np.ndarray:

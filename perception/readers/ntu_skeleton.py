@@ -18,13 +18,14 @@ Reading has two paths. The fast path parses every number of the file at once (th
 :mod:`perception.readers.decimal_text`, bit-identical to ``strtod``; numpy's ``np.fromstring``
 when the text holds ``nan`` or ``inf``), walks the frame headers (one Python step per frame:
 the body counts decide where the next frame starts), gathers all joint blocks with one fancy
-index, and takes the body IDs from a single regular-expression scan. Anything irregular
-(truncation, a wrong joint count, a non-numeric token, a bad tracking state, a line-count
-mismatch) sends the file to the checking path, which walks the lines, skips each corrupt frame
-with its file, line, frame and reason, keeps the valid frames before and after it, and
-resynchronises at the next frame header when a frame's extent is unknowable. NaN/inf
-coordinates do not skip a frame: those joint samples are masked and counted
-(``ReadReport.masked_nonfinite``).
+index, and takes the body IDs from the text the parser kept of its long tokens (a Kinect v2
+tracking ID has 17 or more digits), or else from a regular-expression scan of the body-info
+lines. Anything irregular (truncation, a wrong joint count, a non-numeric token, a bad
+tracking state, a line-count mismatch) sends the file to the checking path, which walks the
+lines, skips each corrupt frame with its file, line, frame and reason, keeps the valid frames
+before and after it, and resynchronises at the next frame header when a frame's extent is
+unknowable. NaN/inf coordinates do not skip a frame: those joint samples are masked and
+counted (``ReadReport.masked_nonfinite``).
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from perception.body_model import N_JOINTS_V2
-from perception.readers.decimal_text import NotDecimalTextError, parse_decimals
+from perception.readers.decimal_text import DecimalText, NotDecimalTextError, parse_decimal_text
 from perception.skeleton_recording import (
     SkeletonFormatError,
     SkeletonRecording,
@@ -104,23 +105,41 @@ def read_ntu_skeleton(
     )
 
 
-def _numbers(data: bytes) -> np.ndarray:
-    """Every number of the file: the vectorised decimal parser, or numpy's (which also reads
-    ``nan`` and ``inf``, masked later) when the text holds something else."""
+def _numbers(data: bytes) -> tuple[np.ndarray, DecimalText | None]:
+    """Every number of the file: the vectorised decimal parser (with the verbatim text of long
+    tokens such as body IDs), or numpy's (which also reads ``nan`` and ``inf``, masked later)
+    when the text holds something else."""
     try:
-        return parse_decimals(data)
+        parsed = parse_decimal_text(data)
+        return parsed.values, parsed
     except NotDecimalTextError:
         pass
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         try:
-            return np.fromstring(data, dtype=np.float64, sep=" ")
+            return np.fromstring(data, dtype=np.float64, sep=" "), None
         except (DeprecationWarning, ValueError) as exc:  # a non-numeric token
             raise _IrregularError from exc
 
 
+def _body_ids(data: bytes, parsed: DecimalText | None, tokens, body_start) -> list[str]:
+    """The exact body IDs. Kinect v2 tracking IDs have 17 or more digits, more than a float64
+    holds, so the parser kept their text; IDs it did not keep come from a scan of the body-info
+    lines (an unsigned integer and 9 more values on the line), checked against the tokens."""
+    if parsed is not None:
+        texts = parsed.text_of(body_start)
+        if all(t is not None and t.isdigit() for t in texts):
+            return [t.decode() for t in texts]
+    ids = _BODY_LINE.findall(data)
+    if len(ids) != len(body_start):
+        raise _IrregularError
+    if ids and not np.allclose(np.array(ids, dtype=np.float64), tokens[body_start], rtol=1e-12):
+        raise _IrregularError
+    return [i.decode() for i in ids]
+
+
 def _fast(data: bytes, max_bodies: int):
-    tokens = _numbers(data)
+    tokens, parsed = _numbers(data)
     if tokens.size == 0 or tokens[0] != int(tokens[0]) or tokens[0] < 0:
         raise _IrregularError
     n_frames = int(tokens[0])
@@ -156,14 +175,10 @@ def _fast(data: bytes, max_bodies: int):
     blocks = windows[body_start + 11].reshape(total, N_JOINTS_V2, _VALUES_PER_JOINT)
     if not np.isin(blocks[:, :, 11], (0.0, 1.0, 2.0)).all():
         raise _IrregularError
-    ids = _BODY_LINE.findall(data)
-    if len(ids) != total:
-        raise _IrregularError
-    if total and not np.allclose(np.array(ids, dtype=np.float64), tokens[body_start], rtol=1e-12):
-        raise _IrregularError
+    ids = _body_ids(data, parsed, tokens, body_start)
     body_line = np.repeat(frame_line + 1, n_bodies) + k * _BODY_LINES
     lines = body_line[:, None] + 2 + np.arange(N_JOINTS_V2)
-    return body_frame, [i.decode() for i in ids], blocks, lines, n_frames, [], []
+    return body_frame, ids, blocks, lines, n_frames, [], []
 
 
 class _FrameError(Exception):
