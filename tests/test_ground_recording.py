@@ -141,3 +141,14 @@ def test_a_truncated_cloud_is_skipped_and_named_and_the_rest_kept(grounded, tmp_
     (skipped,) = report.clouds_skipped
     assert victim.name in skipped and "truncated" in skipped
     assert sorted(report.objects) == sorted(result.report.objects)
+
+
+def test_six_persons_at_one_cloud_per_second_keep_one_identity_per_object(tmp_path):
+    """At 1 Hz each object is carried 15 cm between two clouds every 6 s and put down while
+    its hand hides it: every object is still one track, named after its class."""
+    truth = write_synthetic_recording(
+        tmp_path / "long", scene="long", duration_s=60.0, n_persons=6, cloud_rate_hz=1.0
+    )
+    result = ground_recording(OxigraphStore(), open_recording(tmp_path / "long"))
+    kinds = sorted(name.rsplit("_", 1)[0] for name in result.report.objects)
+    assert kinds == sorted(o["kind"] for o in truth.objects)  # 2 breads, 2 cups, 2 knives
