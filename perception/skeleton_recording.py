@@ -186,6 +186,7 @@ def mask_joints(
     *,
     accept_inferred: bool = False,
     counted: np.ndarray | None = None,
+    in_place: bool = False,
 ) -> tuple[np.ndarray, dict[str, int], np.ndarray]:
     """Mask joint samples that are not positions: untracked (state 0), inferred (state 1,
     unless ``accept_inferred``), NaN/inf coordinates, and everything of absent persons.
@@ -194,9 +195,10 @@ def mask_joints(
     persons (``untracked``, ``inferred``, ``nonfinite``; a NaN coordinate of an untracked joint
     counts as untracked), and the (frame, person, joint) indices of the NaN/inf samples.
     ``counted`` (25,) bool: the joints that count (default all; a format's missing joints are
-    masked but not counted).
+    masked but not counted). ``in_place``: mask ``joints`` itself (a float64 array the caller
+    owns) instead of a copy.
     """
-    out = np.array(joints, dtype=np.float64, copy=True)
+    out = joints if in_place else np.array(joints, dtype=np.float64, copy=True)
     here = present[..., None] & (True if counted is None else np.asarray(counted, dtype=bool))
     nonfinite = ~np.isfinite(out).all(axis=-1) & present[..., None]
     untracked = (state == TrackingState.NOT_TRACKED) & present[..., None]
@@ -277,14 +279,15 @@ def assemble_recording(
     ori = np.full((n_frames, n_p, N_JOINTS_V2, 4), np.nan)
     present = np.zeros((n_frames, n_p), dtype=bool)
     f, c = frame_of_body[keep], column[keep]
-    raw[f, c] = joints[keep]
-    st[f, c] = state[keep]
+    every = bool(keep.all())  # the usual case: scatter the samples without gathering them first
+    raw[f, c] = joints if every else joints[keep]
+    st[f, c] = state if every else state[keep]
     if orientations is not None:
-        ori[f, c] = orientations[keep]
+        ori[f, c] = orientations if every else orientations[keep]
     present[f, c] = True
     counted = np.array([n not in missing_joints for n in body_model().joint_names])
     masked, counts, bad = mask_joints(
-        raw, st, present, accept_inferred=accept_inferred, counted=counted
+        raw, st, present, accept_inferred=accept_inferred, counted=counted, in_place=True
     )
     examples = []
     if bad.size and line_of_joint is not None:

@@ -143,18 +143,20 @@ def _fast(data: bytes, max_bodies: int):
     if tokens.size == 0 or tokens[0] != int(tokens[0]) or tokens[0] < 0:
         raise _IrregularError
     n_frames = int(tokens[0])
-    frame_pos = np.empty(n_frames, dtype=np.int64)
-    n_bodies = np.empty(n_frames, dtype=np.int64)
     pos, size = 1, tokens.size
     # One step per frame: where the next frame starts depends on this frame's body count.
-    for f in range(n_frames):
+    starts, counts = [], []
+    for _ in range(n_frames):
         if pos >= size:
             raise _IrregularError
-        nb = tokens[pos]
+        nb = tokens.item(pos)  # a Python float: numpy scalars cost more per step
         if not 0 <= nb <= max_bodies or nb != int(nb):
             raise _IrregularError
-        frame_pos[f], n_bodies[f] = pos, nb
+        starts.append(pos)
+        counts.append(int(nb))
         pos += 1 + int(nb) * _BODY_TOKENS
+    frame_pos = np.array(starts, dtype=np.int64)
+    n_bodies = np.array(counts, dtype=np.int64)
     if pos != size:
         raise _IrregularError
     frame_line = 2 + np.concatenate(([0], np.cumsum(1 + n_bodies * _BODY_LINES)[:-1]))
