@@ -36,6 +36,7 @@ import numpy as np
 from kg.vocab import ACT, QS
 from perception.body_model import body_model
 from perception.frames import TransformChain
+from perception.hand_carry import CarryParams, follow_carrying_hands
 from perception.pointcloud_io import PointCloudError, read_point_cloud
 from perception.readers import (
     read_msr_action3d,
@@ -89,7 +90,9 @@ class PerceptionParams:
 
     ``table_thickness_m``: depth of the table box below its top plane (m);
     ``min_track_detections``: clouds an object track must be seen in to be kept;
-    ``max_age_s`` / ``max_gap_s``: resampling of object tracks (:mod:`perception.resample`).
+    ``max_age_s`` / ``max_gap_s``: resampling of object tracks (:mod:`perception.resample`);
+    ``carry``: an object's move between two clouds taken from the hand that made it
+    (:mod:`perception.hand_carry`).
     """
 
     skeleton: SkeletonTraceParams = field(default_factory=SkeletonTraceParams)
@@ -100,6 +103,7 @@ class PerceptionParams:
     min_track_detections: int = 3
     max_age_s: float = DEFAULT_MAX_AGE_S
     max_gap_s: float = DEFAULT_MAX_GAP_S
+    carry: CarryParams = field(default_factory=CarryParams)
     table_thickness_m: float = 0.03
 
 
@@ -212,6 +216,14 @@ def _hand_slots(joints: np.ndarray | None) -> np.ndarray:
     model = body_model()
     idx = [model.joint_index("HandLeft"), model.joint_index("HandRight")]
     return joints[:, idx].reshape(-1, 3)
+
+
+def _all_hands(joints_map: np.ndarray) -> np.ndarray:
+    """The hands of every frame in the slots of :func:`_hand_slots`: (frames, persons ×
+    left/right, 3), NaN where unseen."""
+    model = body_model()
+    idx = [model.joint_index("HandLeft"), model.joint_index("HandRight")]
+    return joints_map[:, :, idx].reshape(len(joints_map), -1, 3)
 
 
 def _arm_spheres(joints: np.ndarray | None, r: float):
@@ -369,8 +381,19 @@ def recording_trace(
                 max_age_s=params.max_age_s,
                 max_gap_s=params.max_gap_s,
             )
-            # a frame is inferred when no detection of the track lies within max_age_s of it
             sensed = ~tracks.inferred[:, keep]
+            if joints_map is not None:  # a move between two clouds follows the hand that made it
+                res, ok, _ = follow_carrying_hands(
+                    cloud_times,
+                    values,
+                    tracks.valid[:, keep] & sensed,
+                    frame_times,
+                    res,
+                    ok,
+                    _all_hands(joints_map),
+                    params.carry,
+                )
+            # a frame is inferred when no detection of the track lies within max_age_s of it
             _, near_detection = resample_tracks(
                 cloud_times,
                 values,

@@ -143,12 +143,31 @@ def test_a_truncated_cloud_is_skipped_and_named_and_the_rest_kept(grounded, tmp_
     assert sorted(report.objects) == sorted(result.report.objects)
 
 
-def test_six_persons_at_one_cloud_per_second_keep_one_identity_per_object(tmp_path):
+def test_six_persons_at_one_cloud_per_second(tmp_path):
     """At 1 Hz each object is carried 15 cm between two clouds every 6 s and put down while
-    its hand hides it: every object is still one track, named after its class."""
+    its hand hides it: every object is still one track, named after its class, and the
+    pick-ups and put-downs are found from the hands that made the moves
+    (perception/hand_carry.py; with straight lines between the clouds 1 of 54 pick-ups and no
+    put-down was found)."""
     truth = write_synthetic_recording(
         tmp_path / "long", scene="long", duration_s=60.0, n_persons=6, cloud_rate_hz=1.0
     )
     result = ground_recording(OxigraphStore(), open_recording(tmp_path / "long"))
     kinds = sorted(name.rsplit("_", 1)[0] for name in result.report.objects)
     assert kinds == sorted(o["kind"] for o in truth.objects)  # 2 breads, 2 cups, 2 knives
+    for scripted, cls in (("pick_up", ACT.PickUp), ("put_down", ACT.PutDown)):
+        wanted = [i for i in truth.interactions if i["type"] == scripted]
+        found = _found(result, cls)
+
+        def near(p, b, e, q, b2, e2):  # same person, within half a second
+            return p == q and b < e2 + 15 and b2 < e + 15
+
+        recall = np.mean(
+            [any(near(i["person_name"], i["begin_frame"], i["end_frame"], f[0][0], *f[1:])
+                 for f in found) for i in wanted]
+        )  # fmt: skip
+        false = [f for f in found if not any(
+            near(f[0][0], *f[1:], i["person_name"], i["begin_frame"], i["end_frame"])
+            for i in wanted)]  # fmt: skip
+        # the knives (1.6 cm thin, a third of the moves) are seen in few clouds
+        assert recall >= 0.5 and not false, (scripted, recall, false)
