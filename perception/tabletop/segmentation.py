@@ -374,6 +374,15 @@ def _still_fits(pts: np.ndarray, plane: SupportPlane, p: SegmentationParams) -> 
     return bool(on.mean() >= p.plane_reuse_fraction)
 
 
+def _in_any_sphere(points: np.ndarray, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """(n,) bool: the point lies in at least one of the spheres. Squared distances through one
+    matrix product, ‖p‖² + ‖c‖² − 2 p·c: an arm gives ~100 spheres over thousands of points,
+    where the (points × spheres × 3) difference array cost 20 ms a cloud."""
+    d2 = (points**2).sum(axis=1)[:, None] + (centres**2).sum(axis=1)[None, :]
+    d2 -= 2.0 * (points @ centres.T)
+    return (d2 <= (radii**2)[None, :]).any(axis=1)
+
+
 def _inside_hull(uv: np.ndarray, hull: np.ndarray, margin: float) -> np.ndarray:
     """Points of (n, 2) inside the convex polygon ``hull`` (CCW vertices) grown by margin."""
     from scipy.spatial import ConvexHull
@@ -525,8 +534,9 @@ def segment_frame(
     if exclude_spheres is not None and len(exclude_spheres):
         sph = np.asarray(exclude_spheres, dtype=np.float64).reshape(-1, 4)
         ci = np.flatnonzero(cand)
-        d2 = ((pts[ci, None, :] - sph[None, :, :3].astype(np.float32)) ** 2).sum(axis=2)
-        hit = (d2 <= ((sph[:, 3] + p.exclusion_margin_m) ** 2)[None, :]).any(axis=1)
+        hit = _in_any_sphere(
+            pts[ci].astype(np.float64), sph[:, :3], sph[:, 3] + p.exclusion_margin_m
+        )
         cand[ci[hit]] = False
         counts["n_excluded"] = int(hit.sum())
     cidx = np.flatnonzero(cand)
