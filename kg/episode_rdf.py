@@ -123,6 +123,10 @@ class EpisodeWriter:
         frames = np.arange(0, t.n_frames, stride)
         is_box = np.any(t.half_sizes[frames] > 0, axis=(0, 2))
         made_by = ref(QS.madeBySensor)
+        # the predicates once, not per observation (a namespace lookup builds a URIRef)
+        p_entity, p_frame, p_time = ref(QS.observedEntity), ref(QS.frame), ref(QS.time)
+        p_x, p_y, p_z = ref(QS.x), ref(QS.y), ref(QS.z)
+        p_sx, p_sy, p_sz = ref(QS.sizeX), ref(QS.sizeY), ref(QS.sizeZ)
         for col in range(len(t.entities)):
             if t.entities[col].iri is not None:
                 continue  # map geometry, not observed in this episode
@@ -140,16 +144,16 @@ class EpisodeWriter:
             for f, (x, y, z), (sx, sy, sz) in zip(ok.tolist(), xyz, size, strict=True):
                 o = f"{stem}{f}>"
                 yield (
-                    f"{o} {RDF_TYPE} {kind} .\n{o} {ref(QS.observedEntity)} {iri} .\n"
-                    f"{o} {ref(QS.frame)} {integer(f)} .\n"
-                    f"{o} {ref(QS.time)} {double(f / t.frame_rate)} .\n"
-                    f"{o} {ref(QS.x)} {double(x)} .\n{o} {ref(QS.y)} {double(y)} .\n"
-                    f"{o} {ref(QS.z)} {double(z)} ." + (f"\n{o}{by}" if by else "")
+                    f"{o} {RDF_TYPE} {kind} .\n{o} {p_entity} {iri} .\n"
+                    f"{o} {p_frame} {integer(f)} .\n"
+                    f"{o} {p_time} {double(f / t.frame_rate)} .\n"
+                    f"{o} {p_x} {double(x)} .\n{o} {p_y} {double(y)} .\n"
+                    f"{o} {p_z} {double(z)} ." + (f"\n{o}{by}" if by else "")
                 )
                 if is_box[col]:
                     yield (
-                        f"{o} {ref(QS.sizeX)} {double(sx)} .\n{o} {ref(QS.sizeY)} {double(sy)} .\n"
-                        f"{o} {ref(QS.sizeZ)} {double(sz)} ."
+                        f"{o} {p_sx} {double(sx)} .\n{o} {p_sy} {double(sy)} .\n"
+                        f"{o} {p_sz} {double(sz)} ."
                     )
 
     # -- whole episode ---------------------------------------------------------------------

@@ -103,6 +103,11 @@ class FactsWriter:
             arg_props.append([nt_iri(p) for p in props])
         is_interaction = [t in self.interaction_classes for t in facts.types]
         bucket = ref(QS.timeBucket)
+        # the terms once, not per fact (a namespace lookup builds a URIRef)
+        occurs_in, holds_in = ref(QS.occursIn), ref(QS.holdsIn)
+        open_iv, closed_iv = ref(QS.OpenInterval), ref(QS.TimeInterval)
+        p_begin, p_begin_frame = ref(QS.begin), ref(QS.beginFrame)
+        p_end, p_end_frame = ref(QS.end), ref(QS.endFrame)
         rows = zip(
             facts.fact_id.tolist(),
             facts.type.tolist(),
@@ -115,19 +120,18 @@ class FactsWriter:
         for fid, t, args, b, e, is_open in rows:
             node = self.fact_iri(fid)
             iv = f"<{ep.base}interval/{fid}>"
-            time_prop = ref(QS.occursIn) if is_interaction[t] else ref(QS.holdsIn)
+            time_prop = occurs_in if is_interaction[t] else holds_in
             out = [f"{node} {RDF_TYPE} {classes[t]} .", f"{node} {time_prop} {iv} ."]
             out.append(f"{node} {PROV_GENERATED_BY} {activity} .")
             for prop, arg in zip(arg_props[t], args, strict=False):
                 if arg != NO_ARG:
                     out.append(f"{node} {prop} {ep.entity_iri(arg)} .")
-            kind = QS.OpenInterval if is_open else QS.TimeInterval
-            out.append(f"{iv} {RDF_TYPE} {ref(kind)} .")
-            out.append(f"{iv} {ref(QS.begin)} {double(b / rate)} .")
-            out.append(f"{iv} {ref(QS.beginFrame)} {integer(b)} .")
+            out.append(f"{iv} {RDF_TYPE} {open_iv if is_open else closed_iv} .")
+            out.append(f"{iv} {p_begin} {double(b / rate)} .")
+            out.append(f"{iv} {p_begin_frame} {integer(b)} .")
             if not is_open:
-                out.append(f"{iv} {ref(QS.end)} {double(e / rate)} .")
-                out.append(f"{iv} {ref(QS.endFrame)} {integer(e)} .")
+                out.append(f"{iv} {p_end} {double(e / rate)} .")
+                out.append(f"{iv} {p_end_frame} {integer(e)} .")
             first, last = time_buckets(b / rate, observed_until if is_open else e / rate)
             out.extend(f"{iv} {bucket} {integer(k)} ." for k in range(first, last + 1))
             yield "\n".join(out)
