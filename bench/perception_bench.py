@@ -24,6 +24,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import Counter
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -35,6 +36,8 @@ TARGET_S, TARGET_MIB = 60.0, 4096.0
 
 _CHILD = """
 import json, resource, sys, time
+from kg.runtime import tune_memory
+tune_memory()  # as the scenekg command does
 from kg.embedded_store import OxigraphStore
 from kg.ground_recording import ground_recording, open_recording
 t0 = time.perf_counter()
@@ -59,7 +62,7 @@ def end_to_end(minutes: float, persons: int, cloud_rate_hz: float) -> dict:
 
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        write_synthetic_recording(
+        truth = write_synthetic_recording(
             Path(tmp) / "rec",
             scene="long",
             duration_s=60.0 * minutes,
@@ -75,6 +78,7 @@ def end_to_end(minutes: float, persons: int, cloud_rate_hz: float) -> dict:
             text=True,
         )
     result = json.loads(out.stdout.strip().splitlines()[-1])
+    result["scripted"] = dict(Counter(i["type"] for i in truth.interactions))
     result["generation_s"] = gen_s
     result["recording_s"] = 60.0 * minutes
     return result
@@ -111,7 +115,7 @@ def main() -> None:
             f"{r['peak_rss_mib']:,.0f} MiB (target <= {TARGET_MIB:,.0f}: "
             f"{'ok' if ok_m else 'MISS'}); generation {r['generation_s']:.1f} s not counted"
         )
-        print(f"    occurrences: {r['occurrences']}")
+        print(f"    occurrences: {r['occurrences']}; scripted: {r['scripted']}")
     print(f"  load average at end: {os.getloadavg()[0]:.1f}")
 
 
