@@ -434,14 +434,17 @@ def check_units(
     Raises ``UnitsError`` when it exceeds ``max_median_range_m``: the cloud is then almost
     certainly in millimetres (read it with ``units="mm"`` or divide by 1000).
     """
-    pts = np.asarray(xyz, dtype=np.float64)
+    # a strided sample (taken before any copy) keeps this cheap on 300k-point frames
+    pts = np.asarray(xyz)
+    pts = np.asarray(pts[:: max(1, len(pts) // 20000)], dtype=np.float64)
     pts = pts[np.isfinite(pts).all(axis=1)]
     if len(pts) == 0:
-        return float("nan")
+        pts = np.asarray(xyz, dtype=np.float64)  # the sample missed the few finite points
+        pts = pts[np.isfinite(pts).all(axis=1)]
+        if len(pts) == 0:
+            return float("nan")
     o = np.zeros(3) if origin is None else np.asarray(origin, dtype=np.float64)
-    # a strided sample keeps this cheap on 300k-point frames
-    step = max(1, len(pts) // 20000)
-    median_range = float(np.median(np.linalg.norm(pts[::step] - o, axis=1)))
+    median_range = float(np.median(np.linalg.norm(pts - o, axis=1)))
     if median_range > max_median_range_m:
         raise UnitsError(
             f"{source}: median range from the sensor is {median_range:.1f}, beyond "
