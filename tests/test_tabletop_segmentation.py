@@ -145,3 +145,24 @@ def test_a_previous_table_plane_is_kept_while_it_fits(frames):
     seg = segment_frame(moved, fr.rgb, gravity=fr.gravity_camera, previous_plane=first.plane)
     assert seg.plane is not first.plane
     assert match_objects(seg.point_labels, fr.label).n_matched == 5
+
+
+def test_inside_hull_agrees_with_every_edge_test():
+    """The sector shortcut gives what testing every edge of the grown hull gives, for random
+    convex polygons in either vertex order, margins from 0 to 0.5 m, points on vertices and
+    edges included."""
+    from scipy.spatial import ConvexHull
+
+    from perception.tabletop.segmentation import _inside_hull
+
+    rng = np.random.default_rng(0)
+    for trial in range(200):
+        pts = rng.normal(size=(rng.integers(3, 300), 2)) * rng.uniform(0.1, 2, 2)
+        hull = pts[ConvexHull(pts).vertices]
+        hull = hull[::-1] if trial % 2 else np.roll(hull, 3, axis=0)
+        uv = np.vstack([rng.normal(size=(2000, 2)) * 2, hull, (hull + np.roll(hull, 1, 0)) / 2])
+        uv = uv.astype(np.float32)
+        margin = float(rng.choice([0.0, 0.01, 0.1, 0.5]))
+        eq = ConvexHull(hull).equations
+        every_edge = (uv @ eq[:, :2].T + eq[:, 2] <= margin).all(axis=1)
+        np.testing.assert_array_equal(_inside_hull(uv, hull, margin), every_edge)

@@ -384,11 +384,35 @@ def _in_any_sphere(points: np.ndarray, centres: np.ndarray, radii: np.ndarray) -
 
 
 def _inside_hull(uv: np.ndarray, hull: np.ndarray, margin: float) -> np.ndarray:
-    """Points of (n, 2) inside the convex polygon ``hull`` (CCW vertices) grown by margin."""
+    """Points of (n, 2) inside the convex polygon ``hull`` grown by ``margin``: every edge's
+    outward distance ``a·x + b <= margin``.
+
+    A real table's hull has tens of edges and a frame a few 100k points, so each point is first
+    tested against the one edge facing it (the angular sector around an inner point that holds
+    it; for a convex polygon a point is inside iff it is inside that edge): inside it, the point
+    is in; beyond it by more than ``margin``, out. Only the points within ``margin`` outside
+    their edge, a thin band, get the test against every edge.
+    """
     from scipy.spatial import ConvexHull
 
-    eq = ConvexHull(hull).equations  # outward unit normals and offsets: a·x + b ≤ 0 inside
-    return (uv @ eq[:, :2].T + eq[:, 2] <= margin).all(axis=1)
+    chull = ConvexHull(hull)
+    eq = chull.equations  # outward unit normals and offsets: a·x + b <= 0 inside
+    v = chull.points[chull.vertices]  # counter-clockwise
+    centre = v.mean(axis=0)
+    angle = np.arctan2(v[:, 1] - centre[1], v[:, 0] - centre[0])
+    first = int(np.argmin(angle))
+    v, angle = np.roll(v, -first, axis=0), np.roll(angle, -first)  # angles now increasing
+    edge_from, edge_to = v, np.roll(v, -1, axis=0)
+    d = edge_to - edge_from
+    normal = np.stack([d[:, 1], -d[:, 0]], axis=1) / np.linalg.norm(d, axis=1)[:, None]
+    pts = np.asarray(uv, dtype=np.float64)
+    phi = np.arctan2(pts[:, 1] - centre[1], pts[:, 0] - centre[0])
+    sector = np.searchsorted(angle, phi, side="right") - 1  # -1: the wrap-around edge
+    out = ((pts - edge_from[sector]) * normal[sector]).sum(axis=1)
+    inside = out <= 0.0
+    band = np.flatnonzero((out > 0.0) & (out <= margin))
+    inside[band] = (pts[band] @ eq[:, :2].T + eq[:, 2] <= margin).all(axis=1)
+    return inside
 
 
 # --------------------------------------------------------------------------------------------
