@@ -42,6 +42,7 @@ ENTITIES = {
     "bread": (ACT.BreadSlice, None),
     "cup": (ACT.Cup, None),
     "board": (ACT.ChoppingBoard, None),
+    "table": (ACT.Table, None),
     "room1": (ACT.Room, None),
     "corridor2": (ACT.Corridor, None),
     "room2": (ACT.Room, None),
@@ -182,6 +183,19 @@ def test_open_facts(rules) -> None:
 def test_grasping_minimum_duration(rules, length, expected) -> None:
     f = facts((QS.Touches, ("hand1", "bread"), 100, 100 + length))
     assert len(found(evaluate(rules, f, TABLE), ACT.Grasping)) == expected
+
+
+def test_a_hand_resting_on_the_table_neither_reaches_for_nor_grasps_it(rules) -> None:
+    """act:variableNotClass act:Furniture on the patient of reach_for and grasping: the same
+    approach and touch that make a reach for and a grasp of the cup make none of the table."""
+    for target, expected in (("cup", 1), ("table", 0)):
+        f = facts(
+            (QS.Approaching, ("hand1", target), 0, 20),
+            (QS.Touches, ("hand1", target), 20, 80),
+        )
+        ev = evaluate(rules, f, TABLE)
+        assert len(found(ev, ACT.ReachFor)) == expected, target
+        assert len(found(ev, ACT.Grasping)) == expected, target
 
 
 def test_pick_up_builds_on_grasping(rules) -> None:
@@ -375,6 +389,16 @@ def broken(role="qs:agent", ftype="qs:Touches", argrole="qs:subject", end='"touc
         .replace("FTYPE", ftype)
         .replace("END", end)
     )
+
+
+def test_unknown_excluded_class_is_a_load_error(tmp_path) -> None:
+    text = broken().replace(
+        "act:beginsWith",
+        'act:variableConstraint [ act:variable "H" ; act:variableNotClass ex:Nope ] ;\n'
+        "    act:beginsWith",
+    )
+    with pytest.raises(DefinitionError, match=r"not_class\.ttl.*act:variableNotClass .*#Nope"):
+        load_definitions(write(tmp_path, text, "not_class.ttl"))
 
 
 @pytest.mark.parametrize(

@@ -118,6 +118,12 @@ class _Variables:
     part_of: tuple[tuple[str, str], ...]
     #: pairs of variables whose entities must differ
     distinct: tuple[tuple[str, str], ...]
+    #: var -> class IRIs the entity must not belong to (act:variableNotClass)
+    excluded: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+
+    def constrained(self) -> tuple[str, ...]:
+        """The variables with a class constraint of either kind."""
+        return tuple(sorted({*self.classes, *self.excluded}))
 
 
 @dataclass(frozen=True)
@@ -360,24 +366,33 @@ class _Reader:
 
     def variables(self) -> _Variables:
         classes: dict[str, list[tuple[str, ...]]] = {}
+        excluded: dict[str, set[str]] = {}
         part_of, distinct = [], []
         for c in self.g.objects(self.node, ACT.variableConstraint):
             var = self.text(c, ACT.variable, "variable constraint")
             alternatives = sorted(str(k) for k in self.g.objects(c, ACT.variableClass))
-            for k in alternatives:
+            banned = sorted(str(k) for k in self.g.objects(c, ACT.variableNotClass))
+            for prop, k in [("variableClass", k) for k in alternatives] + [
+                ("variableNotClass", k) for k in banned
+            ]:
                 if k not in self.onto.classes:
                     raise self.fail(
-                        f"variable {var!r}: act:variableClass {_qname(k)} is not a class declared "
+                        f"variable {var!r}: act:{prop} {_qname(k)} is not a class declared "
                         "in the loaded ontology"
                     )
             if alternatives:
                 classes.setdefault(var, []).append(tuple(alternatives))
+            if banned:
+                excluded.setdefault(var, set()).update(banned)
             for whole in sorted(str(w) for w in self.g.objects(c, ACT.partOfVariable)):
                 part_of.append((var, whole))
             for other in sorted(str(w) for w in self.g.objects(c, ACT.distinctFrom)):
                 distinct.append((var, other))
         return _Variables(
-            {v: tuple(a) for v, a in sorted(classes.items())}, tuple(part_of), tuple(distinct)
+            {v: tuple(a) for v, a in sorted(classes.items())},
+            tuple(part_of),
+            tuple(distinct),
+            {v: tuple(sorted(k)) for v, k in sorted(excluded.items())},
         )
 
     def temporal(self, names: set[str]) -> tuple[TemporalConstraint, ...]:
@@ -424,7 +439,11 @@ class _Reader:
         for part, whole in variables.part_of:
             if part not in derivable:
                 raise self.fail(f"variable {part!r} (act:partOfVariable {whole!r}) is never bound")
-        used = [*role_vars, *variables.classes, *(v for pair in variables.distinct for v in pair)]
+        used = [
+            *role_vars,
+            *variables.constrained(),
+            *(v for pair in variables.distinct for v in pair),
+        ]
         for var in used:
             if var not in derivable:
                 raise self.fail(

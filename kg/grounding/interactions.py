@@ -412,7 +412,7 @@ def _apply_variable_constraints(variables: _Variables, cols, keep, matcher: Matc
                 keep &= cols[w] >= 0
             pending.remove((p, w))
             progress = True
-    for var in variables.classes:
+    for var in variables.constrained():
         mask = matcher.var_mask(variables, var)
         if var in cols and mask is not None:
             keep &= mask[cols[var]]

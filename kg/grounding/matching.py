@@ -171,12 +171,18 @@ class Matcher:
         return mask
 
     def var_mask(self, variables: _Variables, var: str) -> np.ndarray | None:
+        """Mask over entities (and the trailing "no entity" slot): the classes ``var`` must
+        have (every constraint, any of its alternatives) and must not have; None: no
+        constraint."""
         alts = variables.classes.get(var)
-        if not alts:
+        banned = variables.excluded.get(var)
+        if not alts and not banned:
             return None
         mask = np.ones(self.n + 1, dtype=bool)
-        for alt in alts:
+        for alt in alts or ():
             mask &= self.is_a(alt)
+        if banned:
+            mask &= ~self.is_a(banned)
         mask[-1] = False  # index -1 (no entity) never satisfies a class constraint
         return mask
 
