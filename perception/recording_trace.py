@@ -213,14 +213,12 @@ def _hand_slots(joints: np.ndarray | None) -> np.ndarray:
     """The hands (persons × left/right, NaN where unseen) of one frame's joints."""
     if joints is None:
         return np.zeros((0, 3))
-    model = body_model()
-    idx = [model.joint_index("HandLeft"), model.joint_index("HandRight")]
-    return joints[:, idx].reshape(-1, 3)
+    return _all_hands(joints[None])[0]
 
 
 def _all_hands(joints_map: np.ndarray) -> np.ndarray:
-    """The hands of every frame in the slots of :func:`_hand_slots`: (frames, persons ×
-    left/right, 3), NaN where unseen."""
+    """The hands of every frame in fixed slots: (frames, persons × left/right, 3), NaN where
+    unseen."""
     model = body_model()
     idx = [model.joint_index("HandLeft"), model.joint_index("HandRight")]
     return joints_map[:, :, idx].reshape(len(joints_map), -1, 3)

@@ -73,12 +73,12 @@ class ObjectTracker:
         self.params = params
         self._ids = np.zeros(0, dtype=np.int64)
         self._centre = np.zeros((0, 3))
-        self._seen_centre = np.zeros((0, 3))  # where each track was last detected
         self._lab = np.zeros((0, 3))
         self._seen_at = np.zeros(0)  # when each track was last detected (s)
         self._carrier = np.zeros(0, dtype=np.int64)  # hand slot carrying the track, -1 none
         self._carrier_at = np.zeros((0, 3))  # that hand's position when last updated
-        self._path: list[np.ndarray] = []  # each track's carry path since it was last seen
+        # each track's carry path since it was last seen; path[0] is where it was last seen
+        self._path: list[np.ndarray] = []
         self._next_id = 0
         self._frame = -1
         self._time = -np.inf
@@ -150,17 +150,14 @@ class ObjectTracker:
         k, t = len(det_c), len(self._ids)
         det_track = np.full(k, -1, dtype=np.int64)  # index into the live tracks
         predicted = self._predict(hands)
-        self.last_prediction = (self._ids.copy(), predicted.copy(), self._carrier >= 0)
         carried = self._carrier >= 0
+        self.last_prediction = (self._ids.copy(), predicted.copy(), carried)
         paths = [
             np.vstack([path, predicted[i]]) if carried[i] else path
             for i, path in enumerate(self._path)
         ]
         if k and t:
-            dist = np.linalg.norm(self._seen_centre[:, None, :] - det_c[None], axis=2)
-            for i, path in enumerate(paths):
-                if len(path) > 1:  # path[0] is where the track was last seen
-                    dist[i] = distance_to_path(path, det_c)
+            dist = np.stack([distance_to_path(path, det_c) for path in paths])
             de = delta_e(self._lab, det_l, p.lightness_weight)
             reach = np.minimum(
                 p.max_distance_m + p.growth_m_per_s * (now - self._seen_at), p.max_gate_m
@@ -178,7 +175,6 @@ class ObjectTracker:
         # unseen tracks move with their carrying hand; seen ones take their detection
         self._centre = predicted.copy()
         self._centre[det_track[matched]] = det_c[matched]
-        self._seen_centre[det_track[matched]] = det_c[matched]
         self._carrier, self._carrier_at = self._carriers(self._centre, hands)
         self._lab[det_track[matched]] = det_l[matched]
         self._seen_at[seen] = now
@@ -196,7 +192,6 @@ class ObjectTracker:
         keep = ~ended_mask
         self._ids = np.concatenate([self._ids[keep], new_ids])
         self._centre = np.concatenate([self._centre[keep], det_c[~matched]])
-        self._seen_centre = np.concatenate([self._seen_centre[keep], det_c[~matched]])
         self._lab = np.concatenate([self._lab[keep], det_l[~matched]])
         self._seen_at = np.concatenate([self._seen_at[keep], np.full(n_new, now)])
         new_carrier, new_at = self._carriers(det_c[~matched], hands)
