@@ -105,41 +105,43 @@ def read_ntu_skeleton(
     )
 
 
-def _numbers(data: bytes) -> tuple[np.ndarray, DecimalText | None]:
+def _numbers(data: bytes) -> DecimalText:
     """Every number of the file: the vectorised decimal parser (with the verbatim text of long
-    tokens such as body IDs), or numpy's (which also reads ``nan`` and ``inf``, masked later)
-    when the text holds something else."""
+    tokens such as body IDs), or numpy's (which also reads ``nan`` and ``inf``, masked later;
+    no text kept) when the text holds something else."""
     try:
-        parsed = parse_decimal_text(data)
-        return parsed.values, parsed
+        return parse_decimal_text(data)
     except NotDecimalTextError:
         pass
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         try:
-            return np.fromstring(data, dtype=np.float64, sep=" "), None
+            values = np.fromstring(data, dtype=np.float64, sep=" ")
+            return DecimalText(values, np.zeros(0, dtype=np.int64), ())
         except (DeprecationWarning, ValueError) as exc:  # a non-numeric token
             raise _IrregularError from exc
 
 
-def _body_ids(data: bytes, parsed: DecimalText | None, tokens, body_start) -> list[str]:
+def _body_ids(data: bytes, parsed: DecimalText, body_start: np.ndarray) -> list[str]:
     """The exact body IDs. Kinect v2 tracking IDs have 17 or more digits, more than a float64
     holds, so the parser kept their text; IDs it did not keep come from a scan of the body-info
     lines (an unsigned integer and 9 more values on the line), checked against the tokens."""
-    if parsed is not None:
-        texts = parsed.text_of(body_start)
-        if all(t is not None and t.isdigit() for t in texts):
-            return [t.decode() for t in texts]
+    texts = parsed.text_of(body_start)
+    if all(t is not None and t.isdigit() for t in texts):
+        return [t.decode() for t in texts]
     ids = _BODY_LINE.findall(data)
     if len(ids) != len(body_start):
         raise _IrregularError
-    if ids and not np.allclose(np.array(ids, dtype=np.float64), tokens[body_start], rtol=1e-12):
+    if ids and not np.allclose(
+        np.array(ids, dtype=np.float64), parsed.values[body_start], rtol=1e-12
+    ):
         raise _IrregularError
     return [i.decode() for i in ids]
 
 
 def _fast(data: bytes, max_bodies: int):
-    tokens, parsed = _numbers(data)
+    parsed = _numbers(data)
+    tokens = parsed.values
     if tokens.size == 0 or tokens[0] != int(tokens[0]) or tokens[0] < 0:
         raise _IrregularError
     n_frames = int(tokens[0])
@@ -177,7 +179,7 @@ def _fast(data: bytes, max_bodies: int):
     blocks = windows[body_start + 11].reshape(total, N_JOINTS_V2, _VALUES_PER_JOINT)
     if not np.isin(blocks[:, :, 11], (0.0, 1.0, 2.0)).all():
         raise _IrregularError
-    ids = _body_ids(data, parsed, tokens, body_start)
+    ids = _body_ids(data, parsed, body_start)
     body_line = np.repeat(frame_line + 1, n_bodies) + k * _BODY_LINES
     lines = body_line[:, None] + 2 + np.arange(N_JOINTS_V2)
     return body_frame, ids, blocks, lines, n_frames, [], []
