@@ -83,13 +83,12 @@ def follow_carrying_hands(
                 continue
             h, g, r = found
             path = _bridged(hands[lo:hi, h])
-            w = np.zeros(hi - lo)
-            w[g : r + 1] = np.linspace(0.0, 1.0, r - g + 1)
-            w[r + 1 :] = 1.0
-            offset = (1 - w)[:, None] * (a[:3] - path[g]) + w[:, None] * (b[:3] - path[r])
+            w = np.linspace(0.0, 1.0, r - g + 1)[:, None]
+            offset = (1 - w) * (a[:3] - path[g]) + w * (b[:3] - path[r])
+            # a's values until the release, b's after; the centre rests, follows, rests
             stretch = np.where(np.arange(hi - lo)[:, None] <= r, a, b)
-            stretch[:, :3] = np.where(np.arange(hi - lo)[:, None] < g, a[:3], path + offset)
-            stretch[r + 1 :, :3] = b[:3]
+            stretch[:g, :3] = a[:3]
+            stretch[g : r + 1, :3] = path[g : r + 1] + offset
             values[lo:hi, track] = stretch
             ok[lo:hi, track] = True
             carried[lo + g : lo + r + 1, track] = True
