@@ -24,7 +24,6 @@ from rdflib import Graph
 from kg.sparql_params import bind_parameters
 from kg.store import (
     Bindings,
-    GraphExistsError,
     QuerySyntaxError,
     RdfFormat,
     RdfSource,
@@ -142,13 +141,10 @@ class OxigraphStore(TripleStore):
         source_name: str | None = None,
     ) -> int:
         target = nt_iri(graph)
-        if graph.startswith(STAGING_BASE):
-            raise StoreError(f"{graph} is a staging graph name; choose another graph IRI")
-        if refuse_existing and self.has_graph(graph):
-            raise GraphExistsError(
-                f"graph {graph} already exists; delete it first or load with replacement"
-            )
-        name = source_name or (str(source) if isinstance(source, Path) else "<data>")
+        self._refuse_staging_name(graph)
+        if refuse_existing:
+            self._refuse_existing(graph)
+        name = self._source_name(source, source_name)
         node = ox.NamedNode(graph)
         if node in set(self._store.named_graphs()):
             return self._replace_existing(node, target, source, format, name)

@@ -54,7 +54,6 @@ from rdflib import Graph
 from kg.sparql_params import bind_parameters
 from kg.store import (
     Bindings,
-    GraphExistsError,
     QuerySyntaxError,
     RdfFormat,
     RdfSource,
@@ -943,15 +942,11 @@ class SparqlStore(TripleStore):
         source_name: str | None = None,
     ) -> int:
         target = nt_iri(graph)
-        if graph.startswith(STAGING_BASE):
-            raise StoreError(f"{graph} is a staging graph name; choose another graph IRI")
+        self._refuse_staging_name(graph)
         self._probe()
-        if refuse_existing and self.has_graph(graph):
-            raise GraphExistsError(
-                f"graph {graph} already exists on {self.url}; delete it first or load with "
-                "replacement"
-            )
-        name = source_name or (str(source) if isinstance(source, Path) else "<data>")
+        if refuse_existing:
+            self._refuse_existing(graph, where=f" on {self.url}")
+        name = self._source_name(source, source_name)
         self.drop_stale_staging()
         staging = f"{STAGING_BASE}{time.time_ns()}-{uuid.uuid4().hex}"
         switched = False

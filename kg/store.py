@@ -27,6 +27,8 @@ from pathlib import Path
 from rdflib import Graph
 from rdflib.term import Identifier
 
+from kg.vocab import STAGING_BASE
+
 Row = dict[str, Identifier | None]
 Bindings = Mapping[str, object]
 RdfSource = bytes | str | Path | Iterable[bytes]
@@ -144,6 +146,24 @@ class TripleStore(ABC):
 
     def has_graph(self, graph: str) -> bool:
         return graph in self.graphs()
+
+    # -- the checks every replace_graph makes before it writes ----------------------------
+    @staticmethod
+    def _refuse_staging_name(graph: str) -> None:
+        if graph.startswith(STAGING_BASE):
+            raise StoreError(f"{graph} is a staging graph name; choose another graph IRI")
+
+    def _refuse_existing(self, graph: str, where: str = "") -> None:
+        """``where`` (e.g. " on <url>") says which store holds the graph."""
+        if self.has_graph(graph):
+            raise GraphExistsError(
+                f"graph {graph} already exists{where}; delete it first or load with replacement"
+            )
+
+    @staticmethod
+    def _source_name(source: RdfSource, source_name: str | None) -> str:
+        """What error messages call the data: the given name, the file, or ``<data>``."""
+        return source_name or (str(source) if isinstance(source, Path) else "<data>")
 
     def close(self) -> None:  # noqa: B027 - most backends have nothing to release
         """Release the store (flushes an on-disk store)."""
