@@ -1,7 +1,7 @@
 """Benchmark of the floor-plan pipeline (issue #6): time and peak memory per cloud size.
 
 For each size a seeded synthetic scan of a floor with 10+ offices along a corridor
-(``perception.synthetic_scan``) is generated in one subprocess and saved as ``.npy``; a fresh
+(``kg.synthetic.scan``) is generated in one subprocess and saved as ``.npy``; a fresh
 subprocess then loads it and runs ``extract_floor_plan``, so its peak RSS (``ru_maxrss``) is the
 pipeline's own (plus the loaded array), not the generator's. Accuracy against the ground truth
 is printed too. Targets (issue #6, this 2-core machine): <= 10 s and <= 2 GiB for 1 M points,
@@ -22,7 +22,7 @@ from pathlib import Path
 
 _GENERATE = """
 import sys, numpy as np
-from perception.synthetic_scan import layout_rooms, make_building_scan
+from kg.synthetic.scan import layout_rooms, make_building_scan
 points, _ = make_building_scan(int(sys.argv[2]), layout=layout_rooms(int(sys.argv[4])),
                                n_points=int(sys.argv[3]))
 np.save(sys.argv[1], points)
@@ -35,7 +35,7 @@ points = np.load(sys.argv[1])
 rss_loaded = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 from perception.floorplan.pipeline import extract_floor_plan
 from perception.floorplan.evaluation import evaluate
-from perception.synthetic_scan import ground_truth, layout_rooms
+from kg.synthetic.scan import ground_truth, layout_rooms
 import open3d, sklearn  # imported before the clock starts: import time is not pipeline time
 t0 = time.perf_counter()
 plan = extract_floor_plan(points)

@@ -9,7 +9,7 @@ Parts, each printed with its target:
 2. tabletop segmentation, median ms per 640×480 frame, alone and with identity tracking
    (``bench/perception_tabletop_bench.py``); target <= 100 ms;
 3. end to end: a generated 10-minute recording (6 persons, 30 Hz skeletons, point clouds at
-   ``--cloud-rate``) through ``kg.ground_recording.ground_recording`` into the embedded store,
+   ``--cloud-rate``) through ``kg.pipeline.recording.ground_recording`` into the embedded store,
    run in a fresh process so that its peak memory is its own; targets <= 60 s, <= 4 GiB.
 
 Figures are from one run on a shared machine: the load average is printed with them.
@@ -36,10 +36,10 @@ TARGET_S, TARGET_MIB = 60.0, 4096.0
 
 _CHILD = """
 import json, resource, sys, time
-from kg.runtime import tune_memory
+from kg.base.runtime import tune_memory
 tune_memory()  # as the scenekg command does
-from kg.embedded_store import OxigraphStore
-from kg.ground_recording import ground_recording, open_recording
+from kg.stores.embedded import OxigraphStore
+from kg.pipeline.recording import ground_recording, open_recording
 t0 = time.perf_counter()
 rec = open_recording(sys.argv[1])
 result = ground_recording(OxigraphStore(), rec)
@@ -58,7 +58,7 @@ print(json.dumps({
 
 
 def end_to_end(minutes: float, persons: int, cloud_rate_hz: float) -> dict:
-    from perception.synthetic_rgbd import write_synthetic_recording
+    from kg.synthetic.rgbd import write_synthetic_recording
 
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
@@ -91,7 +91,7 @@ def main() -> None:
     parser.add_argument("--cloud-rate", type=float, default=1.0, help="Hz; 0 = skeletons only")
     parser.add_argument("--skip", nargs="*", default=[], choices=["skeletons", "tabletop", "e2e"])
     args = parser.parse_args()
-    from kg.runtime import tune_memory
+    from kg.base.runtime import tune_memory
 
     memory_note = tune_memory()
     print(

@@ -41,9 +41,9 @@ def _best(fn, repeats: int) -> float:
 def run(minutes: float = 10.0, persons: int = 6, repeats: int = 3) -> dict:
     """Run the benchmark; returns the figures as a dict."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from kg.runtime import tune_memory
+    from kg.base.runtime import tune_memory
+    from kg.synthetic.skeletons import make_long_recording
     from perception.readers.ntu_skeleton import read_ntu_skeleton
-    from perception.synthetic_skeletons import make_long_recording
 
     out: dict[str, object] = {
         "memory": tune_memory(),

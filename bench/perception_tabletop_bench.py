@@ -1,6 +1,6 @@
 """Tabletop segmentation benchmark: median ms per 640×480 frame, alone and with tracking.
 
-Frames: seeded synthetic frames (perception.synthetic_tabletop) and, when ../shared/data is
+Frames: seeded synthetic frames (kg.synthetic.tabletop) and, when ../shared/data is
 present, the real mOSD and PCL tabletop clouds. Also: PCD reading time, per-object precision /
 recall on both, peak RSS and core count. Target: ≤ 100 ms per frame on the 2-core machine.
 ``run() -> dict`` is what bench/perception_bench.py calls; running this file prints the
@@ -16,13 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
-from perception.pointcloud_io import read_pcd
-from perception.synthetic_tabletop import (
+from kg.synthetic.tabletop import (
     default_camera,
     occlusion_sequence,
     random_scene,
     render_frame,
 )
+from perception.pointcloud_io import read_pcd
 from perception.tabletop.evaluation import match_objects, mosd_objects, summarise
 from perception.tabletop.segmentation import segment_frame
 from perception.tabletop.tracking import ObjectTracker

@@ -41,11 +41,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from kg.grounding import allen, block_algebra, lr, motion, opra, qdc, rcc
+from kg.base.intervals import maximal_intervals
+from kg.base.runtime import tune_memory
+from kg.base.vocab import QS
 from kg.grounding.geometry import Balls, Boxes, OrientedPoints, Points, Polylines
-from kg.grounding.intervals import maximal_intervals
-from kg.runtime import tune_memory
-from kg.vocab import QS
+from kg.grounding.space import block_algebra, lr, motion, opra, qdc, rcc
+from kg.grounding.time import allen
 
 FPS = 30.0
 N_JOINTS = 25
@@ -57,7 +58,7 @@ ROOM = (8.0, 6.0)  # m
 TABLE_CENTRE = (4.0, 3.0)
 TABLE_HALF = (0.8, 0.45)  # m, table top 1.6 × 0.9
 TABLE_Z = 0.75
-TOLERANCE_M = 0.02  # contact tolerance, as kg.grounding.distance.DEFAULT_CONTACT_TOLERANCE_M
+TOLERANCE_M = 0.02  # contact tolerance, as kg.grounding.space.distance.DEFAULT_CONTACT_TOLERANCE_M
 
 # Skeleton template in the body frame (forward, left, up), metres, Kinect v2 joint order.
 _TEMPLATE = np.array(
@@ -747,7 +748,8 @@ def run_calculi(sc: Scene, s: dict, pr: dict, b: Bench) -> dict:
 
 
 def rcc8_box_scalar(alo, ahi, blo, bhi, tol: float) -> int:
-    """RCC-8 of two boxes (sequences of floats), plain Python: the rules of ``kg.grounding.rcc``
+    """RCC-8 of two boxes (sequences of floats), plain Python: the rules of
+    ``kg.grounding.space.rcc``
     (first of dc, eq, tpp/ntpp, tppi/ntppi, po/ec up to the tolerance)."""
     gap2 = 0.0
     x_in_y = y_in_x = True

@@ -31,13 +31,13 @@ sys.path[:0] = [str(ROOT / "bench"), str(ROOT / "tests")]
 
 from store_bench import TRIPLES_PER_FLUENT, synthetic_fluents  # noqa: E402
 
+from kg.base.vocab import episode_graph  # noqa: E402
 from kg.demo import run_demo  # noqa: E402
-from kg.embedded_store import OxigraphStore  # noqa: E402
-from kg.episode_rdf import EpisodeWriter  # noqa: E402
-from kg.facts_rdf import FactsWriter  # noqa: E402
-from kg.query_files import list_queries, run_query  # noqa: E402
-from kg.remote_store import RemoteConfig, SparqlStore, load_config  # noqa: E402
-from kg.vocab import episode_graph  # noqa: E402
+from kg.rdf.episode import EpisodeWriter  # noqa: E402
+from kg.rdf.facts import FactsWriter  # noqa: E402
+from kg.stores.embedded import OxigraphStore  # noqa: E402
+from kg.stores.query_files import list_queries, run_query  # noqa: E402
+from kg.stores.remote import RemoteConfig, SparqlStore, load_config  # noqa: E402
 
 #: Virtuoso's page cache for the bench: 170,000 pages of 8 KiB ≈ 1.3 GiB.
 BENCH_BUFFERS = 170_000

@@ -23,14 +23,14 @@ import time
 
 import numpy as np
 
-from kg.embedded_store import OxigraphStore
-from kg.episode_rdf import EpisodeWriter
-from kg.facts_rdf import FactsWriter
+from kg.base.vocab import ACT, QS, episode_graph
 from kg.grounding.facts import MAX_ARGS, NO_ARG, Facts
 from kg.grounding.vocabulary import rcc8
-from kg.loading import load_ontology
-from kg.query_files import find_query, run_query
-from kg.vocab import ACT, QS, episode_graph
+from kg.rdf.episode import EpisodeWriter
+from kg.rdf.facts import FactsWriter
+from kg.stores.embedded import OxigraphStore
+from kg.stores.loading import load_ontology
+from kg.stores.query_files import find_query, run_query
 from perception.trace import Entity, EpisodeInfo
 
 TRIPLES_PER_FLUENT = 11.5  # 5 on the fluent node, 5 on its interval node, ~1.5 time buckets

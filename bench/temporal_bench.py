@@ -12,12 +12,12 @@ reach_for, grasping, pick_up and put_down occur many times.
 Reported, in one run, each also as a multiple of real time (3600 s / seconds taken):
 
 - intervals: ``holds_in`` over every stream (maximal intervals, gap closing, min duration),
-  through :func:`kg.grounding.online_engine.stream_facts` (the streams on a thread pool, one
+  through :func:`kg.grounding.rules.online_engine.stream_facts` (the streams on a thread pool, one
   thread per core);
 - interactions: ``evaluate`` of the shipped definitions to a fixpoint;
 - triples: ``FactsWriter`` (fluents + interactions + grounding) into an in-memory
   ``OxigraphStore`` (generate N-Triples + bulk load);
-- online mode: :class:`kg.grounding.online_engine.OnlineEpisode` on 10 s windows (every window
+- online mode: :class:`kg.grounding.rules.online_engine.OnlineEpisode` on 10 s windows (every window
   re-evaluates everything known), then ``finish()``, checked equal to batch;
 - peak memory (ru_maxrss), core count, counts.
 
@@ -37,23 +37,23 @@ import time
 
 import numpy as np
 
-from kg.embedded_store import OxigraphStore
-from kg.episode_rdf import EpisodeWriter
-from kg.facts_rdf import FactsWriter
+from kg.base.runtime import tune_memory
+from kg.base.vocab import ACT, QS, episode_graph
 from kg.grounding.facts import EntityTable
-from kg.grounding.holds_in import fact_types_for
-from kg.grounding.interactions import evaluate, load_definitions
-from kg.grounding.online_engine import (
+from kg.grounding.rules.interactions import evaluate, load_definitions
+from kg.grounding.rules.online_engine import (
     OnlineEpisode,
     Stream,
     batch_episode,
     fact_keys,
     stream_facts,
 )
+from kg.grounding.time.holds_in import fact_types_for
 from kg.grounding.vocabulary import rcc8
-from kg.ntriples import chunked
-from kg.runtime import tune_memory
-from kg.vocab import ACT, QS, episode_graph
+from kg.rdf.episode import EpisodeWriter
+from kg.rdf.facts import FactsWriter
+from kg.rdf.ntriples import chunked
+from kg.stores.embedded import OxigraphStore
 from perception.trace import Entity, EpisodeInfo
 
 RATE = 30

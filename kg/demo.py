@@ -20,94 +20,26 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
-from kg.episode_rdf import EpisodeWriter
-from kg.facts_rdf import FactsWriter, permission_lines
-from kg.floorplan_rdf import floorplan_lines, map_graph
-from kg.grounding.facts import EntityTable, Facts
-from kg.grounding.interactions import Evaluation, RuleSet, load_definitions
-from kg.grounding.permissions import PermissionResult, RobotPlan
-from kg.loading import load_ontology
-from kg.ntriples import chunked
-from kg.query_files import find_query, run_query
-from kg.scene_grounding import ground_episode
-from kg.store import TripleStore
-from kg.vocab import ACT, episode_graph
-from perception.synthetic_building import (
+from kg.base.vocab import ACT, map_graph
+from kg.grounding.rules.interactions import load_definitions
+from kg.pipeline.episode import GroundedEpisode, ground, load_grounded
+from kg.rdf.floorplan import floorplan_lines
+from kg.rdf.ntriples import chunked
+from kg.stores.base import TripleStore
+from kg.stores.loading import load_ontology
+from kg.stores.query_files import find_query, run_query
+from kg.synthetic.building import (
     MAP_ID,
     building_floor_plan,
     make_navigation_episode,
     robot_plan,
 )
-from perception.synthetic_kitchen import make_kitchen_episode
-from perception.trace import Trace
+from kg.synthetic.kitchen import make_kitchen_episode
+
+__all__ = ["DEMO_STEPS", "DemoResult", "run_demo", "write_timelines"]
 
 #: The demo's steps, for progress reporting.
 DEMO_STEPS = ("generate episodes", "ground kitchen", "ground navigation", "load", "ask")
-
-
-@dataclass
-class GroundedEpisode:
-    """One episode after grounding, and what was loaded for it."""
-
-    trace: Trace
-    entities: EntityTable
-    facts: Facts
-    evaluation: Evaluation
-    permissions: PermissionResult | None
-    writer: EpisodeWriter
-    triples: int = 0
-
-
-def load_grounded(
-    store: TripleStore,
-    episode: GroundedEpisode,
-    rules: RuleSet,
-    *,
-    observation_stride: int = 1,
-    extra_lines: list[str] | None = None,
-) -> int:
-    """Write one grounded episode into its named graph (atomically); return the triple count."""
-    writer = episode.writer
-    roles = {cls: rules.roles_of(cls) for cls in rules.defined_classes if rules.roles_of(cls)}
-    facts_writer = FactsWriter(writer, roles)
-    facts_writer.register(episode.facts)
-    facts_writer.register(episode.evaluation.derived)
-    used = [d.iri for d in rules.definitions]
-    parts = [
-        writer.episode_lines(),
-        writer.sensor_lines(),
-        writer.entity_lines(),
-        writer.observation_lines(episode.trace, observation_stride),
-        facts_writer.lines(
-            episode.facts,
-            derivation="fluents",
-            comment="maximal intervals of the calculi's "
-            "relations between the chosen pairs (kg/scene_grounding.py)",
-        ),
-        facts_writer.lines(
-            episode.evaluation.derived,
-            derivation="interactions",
-            comment="occurrences of the interaction definitions of ontology/activities.ttl",
-            used=used,
-        ),
-        facts_writer.grounding_lines(episode.evaluation.grounding),
-        extra_lines or [],
-    ]
-    if episode.permissions is not None:
-        parts.append(permission_lines(facts_writer, episode.permissions, derivation="poss_at"))
-    episode.triples = store.replace_graph(
-        episode_graph(episode.trace.episode_id),
-        chunked(parts),
-        source_name=f"episode {episode.trace.episode_id}",
-    )
-    return episode.triples
-
-
-def ground(trace: Trace, rules: RuleSet, plan: RobotPlan | None = None) -> GroundedEpisode:
-    entities, facts, evaluation, permissions = ground_episode(trace, rules=rules, plan=plan)
-    return GroundedEpisode(trace, entities, facts, evaluation, permissions, EpisodeWriter(trace))
 
 
 @dataclass
@@ -182,25 +114,10 @@ def run_demo(
     return DemoResult(kitchen, navigation, answers, may_enter_times_s)
 
 
-def grounding_facts(facts: Facts, evaluation: Evaluation) -> Facts:
-    """The fluent facts some derived occurrence was grounded in (what a timeline should show:
-    the many fluents that explain nothing, e.g. far-apart pairs, are left out)."""
-    keep = np.isin(facts.fact_id, evaluation.grounding.source)
-    return Facts(
-        types=facts.types,
-        type=facts.type[keep],
-        args=facts.args[keep],
-        begin=facts.begin[keep],
-        end=facts.end[keep],
-        open_end=facts.open_end[keep],
-        fact_id=facts.fact_id[keep],
-    )
-
-
 def write_timelines(result: DemoResult, directory: Path) -> list[Path]:
     """One timeline PNG per demo episode: the interactions, the fluents they were grounded in
     with the grounding links, and the poss_at segments."""
-    from kg.timeline import plot_timeline
+    from kg.presentation.timeline import grounding_facts, plot_timeline
 
     directory.mkdir(parents=True, exist_ok=True)
     paths = []

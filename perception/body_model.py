@@ -23,8 +23,8 @@ from rdflib import RDFS, Graph, URIRef
 from rdflib.collection import Collection
 from rdflib.namespace import OWL
 
-from kg.resources import ontology_dir
-from kg.vocab import ACT
+from kg.base.resources import ontology_dir
+from kg.base.vocab import ACT
 
 N_JOINTS_V2 = 25
 N_JOINTS_V1 = 20

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from kg.vocab import ACT, QS
+from kg.base.vocab import ACT, QS
 from perception.body_model import body_model
 from perception.frames import TransformChain
 from perception.hand_carry import CarryParams, follow_carrying_hands

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kg.vocab import QS
+from kg.base.vocab import QS
 from perception.body_model import body_model
 from perception.skeleton_recording import SkeletonRecording
 from perception.trace import Entity, Trace

@@ -1,4 +1,4 @@
-"""Allen's interval algebra (kg.grounding.allen): definitions, points, converse, composition.
+"""Allen's interval algebra (kg.grounding.time.allen): definitions, points, converse, composition.
 
 The composition table shipped as data is checked entry by entry against brute force: every
 triple of proper intervals with integer bounds in 0..5 (enough for all orderings of six
@@ -17,8 +17,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from rdflib.namespace import OWL, RDF
 
-from kg.grounding import allen
-from kg.grounding.allen import (
+from kg.base.resources import ontology_dir
+from kg.grounding.time import allen
+from kg.grounding.time.allen import (
     CALCULUS,
     composition,
     composition_masks,
@@ -26,7 +27,6 @@ from kg.grounding.allen import (
     relate_intervals,
 )
 from kg.grounding.vocabulary import UNKNOWN
-from kg.resources import ontology_dir
 
 SETTINGS = settings(max_examples=200, deadline=None)
 N = len(CALCULUS)

@@ -1,4 +1,4 @@
-"""Allen joins between interval sets (kg/grounding/allen_lists.py) against all pairs."""
+"""Allen joins between interval sets (kg/grounding/time/allen_lists.py) against all pairs."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kg.grounding.allen import CALCULUS, relate_intervals
-from kg.grounding.allen_lists import (
+from kg.grounding.time.allen import CALCULUS, relate_intervals
+from kg.grounding.time.allen_lists import (
     allen_join,
     interval_from,
     join_same_begin,
@@ -159,7 +159,7 @@ def test_the_papers_starts_and_ends():
 
 
 def test_docstring_examples_run():
-    import kg.grounding.allen_lists as module
+    import kg.grounding.time.allen_lists as module
 
     result = doctest.testmod(module)
     assert result.attempted > 0 and result.failed == 0

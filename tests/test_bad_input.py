@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kg.grounding import allen, block_algebra, kinematics, lr, motion, opra, qdc, rcc
+from kg.base.vocab import QS
 from kg.grounding.geometry import (
     Balls,
     Boxes,
@@ -22,8 +22,9 @@ from kg.grounding.geometry import (
     Polylines,
     Segments,
 )
+from kg.grounding.space import block_algebra, kinematics, lr, motion, opra, qdc, rcc
+from kg.grounding.time import allen
 from kg.grounding.vocabulary import UNKNOWN
-from kg.vocab import QS
 
 T = 20
 ONE = np.ones((T, 2), dtype=bool)

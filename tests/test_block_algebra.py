@@ -1,4 +1,5 @@
-"""Rectangle and block algebra (kg.grounding.block_algebra): per-axis Allen relations of boxes."""
+"""Rectangle and block algebra (kg.grounding.space.block_algebra): per-axis Allen relations of
+boxes."""
 
 from __future__ import annotations
 
@@ -9,8 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from rdflib.namespace import OWL, RDF
 
-from kg.grounding import allen
-from kg.grounding.block_algebra import (
+from kg.base.resources import ontology_dir
+from kg.grounding.geometry import Boxes, GeometryError
+from kg.grounding.space.block_algebra import (
     AXES,
     converse,
     pack_product,
@@ -18,9 +20,8 @@ from kg.grounding.block_algebra import (
     relate_boxes,
     unpack_product,
 )
-from kg.grounding.geometry import Boxes, GeometryError
+from kg.grounding.time import allen
 from kg.grounding.vocabulary import UNKNOWN
-from kg.resources import ontology_dir
 
 SETTINGS = settings(max_examples=200, deadline=None)
 A = allen.CALCULUS.code

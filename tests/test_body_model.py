@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from kg.vocab import ACT
+from kg.base.vocab import ACT
 from perception.body_model import N_JOINTS_V1, N_JOINTS_V2, body_model
 
 # Independent of the ontology: the Kinect v2 JointType order (also in the NTU SOURCE.md) and the

@@ -21,31 +21,21 @@ import pytest
 import rdflib
 from rdflib.namespace import OWL, RDF, RDFS, SKOS
 
-from kg.grounding import allen, block_algebra, lr, motion, opra, qdc, rcc, vocabulary
+from kg.base.resources import ontology_dir
+from kg.base.vocab import QS
+from kg.grounding import vocabulary
 from kg.grounding.geometry import Balls, Boxes, OrientedPoints, Points, Polylines
 from kg.grounding.series import RelationSeries
-from kg.resources import ontology_dir
-from kg.vocab import QS
+from kg.grounding.space import block_algebra, lr, motion, opra, qdc, rcc
+from kg.grounding.time import allen
 
 MODULES = [rcc, allen, block_algebra, lr, opra, qdc, motion]
-GROUNDING = Path(rcc.__file__).resolve().parent
-#: Every module that computes relations, including helpers that could hide a list of names.
+GROUNDING = Path(rcc.__file__).resolve().parent.parent
+#: Every module that computes relations, including helpers that could hide a list of names:
+#: every module of the space calculi, Allen, and the shared geometry and series.
 SOURCES = sorted(
-    GROUNDING / f"{name}.py"
-    for name in (
-        "rcc",
-        "rcc_polygons",
-        "allen",
-        "block_algebra",
-        "lr",
-        "opra",
-        "qdc",
-        "motion",
-        "kinematics",
-        "geometry",
-        "series",
-        "distance",
-    )
+    [p for p in (GROUNDING / "space").glob("*.py") if p.name != "__init__.py"]
+    + [GROUNDING / "time" / "allen.py", GROUNDING / "geometry.py", GROUNDING / "series.py"]
 )
 
 

@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
+from kg.base.vocab import QS
 from kg.cli import main
-from kg.vocab import QS
 
 
 @pytest.fixture

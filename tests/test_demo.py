@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
+from kg.base.vocab import ACT, QS, episode_base
 from kg.demo import run_demo
-from kg.embedded_store import OxigraphStore
-from kg.query_files import find_query, run_query
-from kg.vocab import ACT, QS, episode_base
+from kg.stores.embedded import OxigraphStore
+from kg.stores.query_files import find_query, run_query
 
 
 @pytest.fixture(scope="module")
@@ -82,7 +82,7 @@ def test_poss_at_in_the_graph_matches_the_engine_frame_by_frame(demo):
 
 def test_every_shipped_question_runs_on_the_demo(demo):
     store, result = demo
-    from kg.query_files import list_queries
+    from kg.stores.query_files import list_queries
 
     k = result.kitchen
     examples = {
@@ -112,8 +112,7 @@ def test_rerunning_the_demo_is_idempotent(demo):
 
 
 def test_the_building_map_is_its_own_graph_and_the_episode_reuses_it(demo):
-    from kg.floorplan_rdf import map_base, map_graph
-    from kg.vocab import episode_graph
+    from kg.base.vocab import episode_graph, map_base, map_graph
 
     store, result = demo
     corridor = map_base("building-1") + "corridor2"

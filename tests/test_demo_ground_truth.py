@@ -1,8 +1,8 @@
 """The demo episodes (issue #4 §7): the recognised interactions equal the scripted ground truth
 exactly in types and participants, with intervals within one frame; the poss_at answers match.
 
-The ground truth is written down from the scripted phases (perception/synthetic_kitchen.py,
-perception/synthetic_building.py), never computed by the engine.
+The ground truth is written down from the scripted phases (kg/synthetic/kitchen.py,
+kg/synthetic/building.py), never computed by the engine.
 """
 
 from __future__ import annotations
@@ -10,11 +10,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kg.grounding.interactions import load_definitions
-from kg.scene_grounding import ground_episode
-from kg.vocab import ACT
-from perception.synthetic_building import make_navigation_episode, robot_plan
-from perception.synthetic_kitchen import make_kitchen_episode
+from kg.base.vocab import ACT
+from kg.grounding.rules.interactions import load_definitions
+from kg.grounding.scene import ground_episode
+from kg.synthetic.building import make_navigation_episode, robot_plan
+from kg.synthetic.kitchen import make_kitchen_episode
 
 SEEDS = [0, 1, 7, 42, 2024]
 

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from kg.base.vocab import map_graph
 from kg.cli import main
-from kg.cli_floorplan import map_id_for
-from kg.floorplan_rdf import map_graph
-from kg.query_files import find_query, run_query
-from kg.store import open_store
-from perception.synthetic_scan import layout_rooms, make_building_scan, write_scan
+from kg.cli.floorplan import map_id_for
+from kg.stores.factory import open_store
+from kg.stores.query_files import find_query, run_query
+from kg.synthetic.scan import layout_rooms, make_building_scan, write_scan
 
 
 @pytest.fixture(scope="module")

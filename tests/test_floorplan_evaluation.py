@@ -12,6 +12,7 @@ import pytest
 from shapely import affinity
 from shapely.geometry import Polygon, box
 
+from kg.synthetic.scan import ground_truth, l_shaped_layout, layout_rooms
 from perception.floorplan.evaluation import (
     EvaluationError,
     EvaluationParams,
@@ -22,7 +23,6 @@ from perception.floorplan.evaluation import (
     segmentation_labels,
 )
 from perception.floorplan.model import FloorPlan, Opening, Structure, WallSegment
-from perception.synthetic_scan import ground_truth, l_shaped_layout, layout_rooms
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 

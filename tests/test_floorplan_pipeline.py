@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from shapely.geometry import box
 
+from kg.synthetic.scan import l_shaped_layout, make_building_scan, write_scan
 from perception.floorplan.cloud_input import (
     CloudError,
     CloudUnitsError,
@@ -19,7 +20,6 @@ from perception.floorplan.params import FloorPlanParams
 from perception.floorplan.pipeline import extract_floor_plan
 from perception.floorplan.rooms import classify, close_gaps, equivalent_rectangle
 from perception.floorplan.wall_clusters import mean_axis, orientation_clusters
-from perception.synthetic_scan import l_shaped_layout, make_building_scan, write_scan
 
 RNG = np.random.default_rng(6)
 

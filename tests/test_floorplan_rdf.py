@@ -6,12 +6,12 @@ import pytest
 import shapely
 from shapely.geometry import box
 
-from kg.floorplan_rdf import floorplan_lines, map_base, map_graph
-from kg.loading import load_ontology
-from kg.ntriples import chunked
-from kg.query_files import find_query, run_query
-from kg.store import open_store
-from kg.vocab import ACT
+from kg.base.vocab import ACT, map_base, map_graph
+from kg.rdf.floorplan import floorplan_lines
+from kg.rdf.ntriples import chunked
+from kg.stores.factory import open_store
+from kg.stores.loading import load_ontology
+from kg.stores.query_files import find_query, run_query
 from perception.floorplan.model import FloorPlan, Opening, Structure, WallSegment
 
 ACT_PREFIX = f"PREFIX act: <{ACT}> "

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from kg.base.vocab import ACT, QS, episode_graph
 from kg.cli import main
-from kg.embedded_store import OxigraphStore
-from kg.ground_recording import ground_recording, open_recording
-from kg.vocab import ACT, QS, episode_graph
-from perception.synthetic_rgbd import write_synthetic_recording
+from kg.pipeline.recording import ground_recording, open_recording
+from kg.stores.embedded import OxigraphStore
+from kg.synthetic.rgbd import write_synthetic_recording
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""holds-in from relation series (kg/grounding/holds_in.py) against a scalar reference."""
+"""holds-in from relation series (kg/grounding/time/holds_in.py) against a scalar reference."""
 
 from __future__ import annotations
 
@@ -9,8 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from kg.base.intervals import maximal_intervals
 from kg.grounding.facts import NO_ARG
-from kg.grounding.holds_in import (
+from kg.grounding.time.holds_in import (
     check_frame_times,
     fact_types_for,
     holds_in,
@@ -19,7 +20,6 @@ from kg.grounding.holds_in import (
     holds_in_single,
     hysteresis,
 )
-from kg.grounding.intervals import maximal_intervals
 from kg.grounding.vocabulary import rcc8
 
 TYPES = {"A": {0}, "B": {1, 2}, "C": {3}, "D": {0, 1, 2, 3}}
@@ -237,7 +237,7 @@ def test_hysteresis_handles_many_columns_in_blocks():
 
 
 def test_docstring_examples_run():
-    import kg.grounding.holds_in as module
+    import kg.grounding.time.holds_in as module
 
     result = doctest.testmod(module)
     assert result.attempted > 0 and result.failed == 0

@@ -1,4 +1,5 @@
-"""Declarative interactions (kg.grounding.interactions): shipped definitions on hand-built fact
+"""Declarative interactions (kg.grounding.rules.interactions): shipped definitions on hand-built
+fact
 tables with known answers, boundary cases, fixpoint, user extension, load errors.
 
 Definitions follow Suchan & Bhatt (2017); interval relations are Allen's (1983), on half-open
@@ -14,17 +15,17 @@ import numpy as np
 import pytest
 from factbuilders import entity_table, fact_table
 
+from kg.base.resources import ontology_files
+from kg.base.vocab import ACT, QS
 from kg.grounding.facts import Facts
-from kg.grounding.interactions import (
+from kg.grounding.rules.interactions import (
     DefinitionError,
     concat_facts,
     describe,
     evaluate,
     load_definitions,
 )
-from kg.grounding.matching import _join_condition, _join_condition_own
-from kg.resources import ontology_files
-from kg.vocab import ACT, QS
+from kg.grounding.rules.matching import _join_condition, _join_condition_own
 
 DATA = Path(__file__).parent / "data"
 
@@ -485,7 +486,7 @@ def test_join_condition_agrees_with_all_pairs() -> None:
     re = rb + rng.integers(1, 30, n)
     lk, rk = rng.integers(0, 3, n), rng.integers(0, 3, n)
     lo, ro = np.zeros(n, bool), np.zeros(n, bool)
-    from kg.grounding.allen import relate_intervals
+    from kg.grounding.time.allen import relate_intervals
 
     codes = relate_intervals(lb[:, None], le[:, None], rb[None, :], re[None, :])
     same = lk[:, None] == rk[None, :]

@@ -1,4 +1,4 @@
-"""Interval-list algebra (kg/grounding/interval_algebra.py) against boolean masks."""
+"""Interval-list algebra (kg/grounding/time/interval_algebra.py) against boolean masks."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kg.grounding.interval_algebra import (
+from kg.grounding.time.interval_algebra import (
     OPEN,
     IntervalLists,
     check_lists,
@@ -169,7 +169,7 @@ def test_many_keys_at_once_match_masks():
 
 
 def test_docstring_examples_run():
-    import kg.grounding.interval_algebra as module
+    import kg.grounding.time.interval_algebra as module
 
     result = doctest.testmod(module)
     assert result.attempted > 0 and result.failed == 0

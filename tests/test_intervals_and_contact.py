@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kg.grounding.distance import box_gap, contact
-from kg.grounding.intervals import maximal_intervals
+from kg.base.intervals import maximal_intervals
+from kg.grounding.space.distance import box_gap, contact
 
 
 def test_worked_example_of_the_module_docstring():

@@ -1,4 +1,4 @@
-"""The paper's functions on the geometry arrays (kg.grounding.kinematics): position, size,
+"""The paper's functions on the geometry arrays (kg.grounding.space.kinematics): position, size,
 distance, angle, velocity, movement direction, rotation; smoothing windows and masks."""
 
 from __future__ import annotations
@@ -8,8 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kg.grounding import kinematics as kin
-from kg.grounding import motion, qdc, rcc
+from kg.base.vocab import QS
 from kg.grounding.geometry import (
     Balls,
     Boxes,
@@ -19,7 +18,8 @@ from kg.grounding.geometry import (
     Segments,
     gather,
 )
-from kg.vocab import QS
+from kg.grounding.space import kinematics as kin
+from kg.grounding.space import motion, qdc, rcc
 
 FPS = 30.0
 

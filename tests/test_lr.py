@@ -1,4 +1,4 @@
-"""The LR calculus (kg.grounding.lr): definitions, tolerance, permutation laws, masks.
+"""The LR calculus (kg.grounding.space.lr): definitions, tolerance, permutation laws, masks.
 
 Laws tested (P r (A, B); "inverse" is one of the permutation operations of LR, Scivos &
 Nebel 2005; the other two follow from the definitions of qs.ttl, as derived here):
@@ -21,10 +21,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from rdflib.namespace import OWL, RDF
 
+from kg.base.resources import ontology_dir
 from kg.grounding.geometry import Points
-from kg.grounding.lr import CALCULUS, inverse, relate
+from kg.grounding.space.lr import CALCULUS, inverse, relate
 from kg.grounding.vocabulary import UNKNOWN
-from kg.resources import ontology_dir
 
 SETTINGS = settings(max_examples=200, deadline=None)
 N = len(CALCULUS)

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kg.grounding import motion as mo
 from kg.grounding.geometry import Boxes, OrientedPoints, Points
+from kg.grounding.space import motion as mo
 from kg.grounding.vocabulary import UNKNOWN, movement
 
 FPS = 30.0

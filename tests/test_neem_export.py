@@ -19,17 +19,17 @@ from rdflib import RDF, URIRef
 from rdflib.compare import isomorphic
 from rdflib.namespace import OWL, XSD
 
+from kg.base.resources import ontology_dir
+from kg.base.vocab import ACT, QS, episode_graph
 from kg.cli import main
 from kg.demo import run_demo
-from kg.embedded_store import OxigraphStore
-from kg.episode_rdf import EpisodeWriter
-from kg.loading import load_ontology
 from kg.neem.layout import FORMATS, write_neem
 from kg.neem.narrative import DUL, KNOWROB, SOMA, NeemExportError, build_narrative
 from kg.neem.tf import Poses, TfError, poses_from_store, poses_from_trace, tf_lines
-from kg.ntriples import chunked
-from kg.resources import ontology_dir
-from kg.vocab import ACT, QS, episode_graph
+from kg.rdf.episode import EpisodeWriter
+from kg.rdf.ntriples import chunked
+from kg.stores.embedded import OxigraphStore
+from kg.stores.loading import load_ontology
 
 CREATED = datetime(2026, 3, 1, 12, 0, tzinfo=UTC)
 

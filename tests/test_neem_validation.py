@@ -19,8 +19,8 @@ from owlapi_tools import write_catalog
 from rdflib import RDF, Literal, URIRef
 from rdflib.namespace import XSD
 
+from kg.base.vocab import ACT
 from kg.demo import run_demo
-from kg.embedded_store import OxigraphStore
 from kg.neem.layout import write_neem
 from kg.neem.narrative import DUL, SOMA
 from kg.neem.validate import (
@@ -31,7 +31,7 @@ from kg.neem.validate import (
     neem_checks,
     soma_files,
 )
-from kg.vocab import ACT
+from kg.stores.embedded import OxigraphStore
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 SOMA_RDFXML = SHARED / "ontologies" / "soma" / "rdfxml"

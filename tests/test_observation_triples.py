@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kg.embedded_store import OxigraphStore
-from kg.episode_rdf import EpisodeWriter, observation_stride
-from kg.vocab import episode_graph
+from kg.base.vocab import episode_graph
+from kg.rdf.episode import EpisodeWriter, observation_stride
+from kg.stores.embedded import OxigraphStore
 from perception.trace import Entity, Trace
 
 

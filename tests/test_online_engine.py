@@ -1,4 +1,4 @@
-"""Online episodes (kg/grounding/online_engine.py): window by window equals batch, exactly.
+"""Online episodes (kg/grounding/rules/online_engine.py): window by window equals batch, exactly.
 
 Random relation series for a few hand–object pairs (approaching, then touching, attached while
 moving up or down, released) produce reach_for, grasping, pick_up and put_down; a person walks
@@ -21,10 +21,10 @@ from factbuilders import entity_table
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from kg.grounding import online_engine
-from kg.grounding.holds_in import fact_types_for
-from kg.grounding.interactions import load_definitions
-from kg.grounding.online_engine import (
+from kg.base.vocab import ACT, QS
+from kg.grounding.rules import online_engine
+from kg.grounding.rules.interactions import load_definitions
+from kg.grounding.rules.online_engine import (
     OnlineEpisode,
     Stream,
     batch_episode,
@@ -32,9 +32,9 @@ from kg.grounding.online_engine import (
     fact_rows,
     stream_facts,
 )
-from kg.grounding.permissions import RobotPlan
+from kg.grounding.rules.permissions import RobotPlan
+from kg.grounding.time.holds_in import fact_types_for
 from kg.grounding.vocabulary import rcc8
-from kg.vocab import ACT, QS
 
 ENTITIES = {
     "person1": (QS.Person, None),

@@ -1,4 +1,4 @@
-"""Online holds-in (kg/grounding/online.py) equals batch holds-in, whatever the windows."""
+"""Online holds-in (kg/grounding/time/online.py) equals batch holds-in, whatever the windows."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kg.grounding.holds_in import holds_in
-from kg.grounding.online import OnlineHoldsIn
+from kg.grounding.time.holds_in import holds_in
+from kg.grounding.time.online import OnlineHoldsIn
 
 TYPES = {"A": {0}, "B": {1, 2}, "C": {3}}
 
@@ -116,7 +116,7 @@ def test_empty_windows_and_misuse():
 
 
 def test_docstring_examples_run():
-    import kg.grounding.online as module
+    import kg.grounding.time.online as module
 
     result = doctest.testmod(module)
     assert result.attempted > 0 and result.failed == 0

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from kg.resources import ontology_files
-from kg.validate import OntologyError, reason_with_hermit
+from kg.base.resources import ontology_files
+from kg.validation.ontology import OntologyError, reason_with_hermit
 
 pytestmark = [
     pytest.mark.slow,

@@ -1,4 +1,5 @@
-"""Static checks of the ontology conventions (kg.validate), on the shipped files and on fixtures.
+"""Static checks of the ontology conventions (kg.validation.ontology), on the shipped files and on
+fixtures.
 
 Each fixture test starts from a small ontology that passes every check and breaks one thing,
 so a passing check on the shipped files means something.
@@ -13,8 +14,8 @@ import pytest
 import rdflib
 from rdflib.namespace import OWL
 
-from kg.resources import ontology_dir, ontology_files
-from kg.validate import (
+from kg.base.resources import ontology_dir, ontology_files
+from kg.validation.ontology import (
     OntologyError,
     Problem,
     check_ontology_files,

@@ -7,10 +7,10 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from kg.grounding import opra
+from kg.base.vocab import QS
 from kg.grounding.geometry import OrientedPoints
+from kg.grounding.space import opra
 from kg.grounding.vocabulary import UNKNOWN
-from kg.vocab import QS
 
 coord = st.floats(-10, 10, allow_nan=False, width=32)
 angle = st.floats(-7, 7, allow_nan=False, width=32)

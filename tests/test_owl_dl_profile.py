@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from owlapi_tools import write_catalog
 
-from kg.resources import ontology_dir, ontology_files
+from kg.base.resources import ontology_dir, ontology_files
 
 pytestmark = pytest.mark.slow
 

@@ -1,4 +1,4 @@
-"""poss_at (kg.grounding.permissions): the navigation example of Suchan & Bhatt (2017).
+"""poss_at (kg.grounding.rules.permissions): the navigation example of Suchan & Bhatt (2017).
 
 A robot plans room1 → corridor2 → room2; it may enter corridor2 at T if nobody is inside, or if
 everyone inside is passing through in the robot's planned direction (came from room1 and is
@@ -12,10 +12,10 @@ import pytest
 import rdflib
 from factbuilders import fact_table
 
+from kg.base.vocab import ACT, QS
 from kg.grounding.facts import EntityTable, Facts
-from kg.grounding.interactions import load_definitions
-from kg.grounding.permissions import RobotPlan, plan_facts, poss_at, read_plan
-from kg.vocab import ACT, QS
+from kg.grounding.rules.interactions import load_definitions
+from kg.grounding.rules.permissions import RobotPlan, plan_facts, poss_at, read_plan
 
 ENTITIES = {
     "robot": QS.Robot,

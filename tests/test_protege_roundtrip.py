@@ -24,7 +24,7 @@ from rdflib import RDF, Literal, URIRef
 from rdflib.compare import isomorphic
 from rdflib.namespace import OWL, XSD
 
-from kg.resources import ontology_dir, ontology_files
+from kg.base.resources import ontology_dir, ontology_files
 
 OWLAPI = Path(__file__).parent / "owlapi"
 ROUND_TRIP_FILES = ("qs.ttl", "activities.ttl")
@@ -166,7 +166,8 @@ def test_owlready2_round_trip_keeps_every_triple(name, tmp_path):
     assert len(again) == len(source) and isomorphic(again, source)
     # owlready2's RDF/XML *parser* drops the trailing "/" of object IRIs (here the licence
     # https://creativecommons.org/licenses/by/4.0/); everything else survives. Pinned, so a fix
-    # upstream shows up here; the project therefore feeds owlready2 N-Triples (kg/validate.py).
+    # upstream shows up here; the project therefore feeds owlready2 N-Triples
+    # (kg/validation/ontology.py).
     rdfxml = _owlready_triples(saved["rdfxml"], "rdfxml", iri)
     assert len(rdfxml) == len(source)
     assert not isomorphic(rdfxml, source)

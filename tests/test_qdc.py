@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kg.grounding import qdc
 from kg.grounding.geometry import Balls, Boxes, Points
+from kg.grounding.space import qdc
 from kg.grounding.vocabulary import UNKNOWN, qdc_distance, qdc_size
 
 ADJ, NEAR, FAR = (qdc_distance().code(n) for n in ("adjacent", "near", "far"))

@@ -1,4 +1,4 @@
-"""RCC-8 / RCC-5 grounding (kg.grounding.rcc): boundary cases, tolerance, degenerate regions,
+"""RCC-8 / RCC-5 grounding (kg.grounding.space.rcc): boundary cases, tolerance, degenerate regions,
 polygons, the ontology remaps, converse and JEPD properties, and throughput."""
 
 from __future__ import annotations
@@ -11,11 +11,11 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kg.grounding import rcc
-from kg.grounding.distance import DEFAULT_CONTACT_TOLERANCE_M, box_gap, contact
+from kg.base.vocab import QS
 from kg.grounding.geometry import Balls, Boxes, GeometryError, Points, Polylines
+from kg.grounding.space import rcc
+from kg.grounding.space.distance import DEFAULT_CONTACT_TOLERANCE_M, box_gap, contact
 from kg.grounding.vocabulary import UNKNOWN, rcc5, rcc8
-from kg.vocab import QS
 
 R8, R5 = rcc8(), rcc5()
 NAMES = R8.short_names

@@ -18,8 +18,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kg.grounding import rcc
 from kg.grounding.geometry import Balls, Boxes
+from kg.grounding.space import rcc
 from kg.grounding.vocabulary import rcc8
 
 R8 = rcc8()

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from kg.synthetic.skeletons import make_skeleton_scene
 from perception.recording_manifest import ManifestError, read_cloud_list, read_manifest
-from perception.synthetic_skeletons import make_skeleton_scene
 
 
 @pytest.fixture(scope="module")

@@ -23,12 +23,12 @@ import pyoxigraph as ox
 import pytest
 from virtuoso import DBA_PASSWORD, DBA_USER, require_virtuoso, start_virtuoso
 
-from kg.cli_remote import local_graph_ntriples
+from kg.cli.remote import local_graph_ntriples
 from kg.demo import run_demo
-from kg.embedded_store import OxigraphStore
 from kg.neem.narrative import NeemExportError
-from kg.query_files import QueryFile, list_queries, run_query
-from kg.remote_store import RemoteConfig, SparqlStore
+from kg.stores.embedded import OxigraphStore
+from kg.stores.query_files import QueryFile, list_queries, run_query
+from kg.stores.remote import RemoteConfig, SparqlStore
 
 #: Numeric values are compared after rounding to this many significant digits.
 SIGNIFICANT_DIGITS = 6

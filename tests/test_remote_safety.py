@@ -22,9 +22,10 @@ import pytest
 from click.testing import CliRunner
 from virtuoso import DBA_PASSWORD, DBA_USER, free_port
 
+from kg.base.vocab import episode_graph
 from kg.cli import main
-from kg.embedded_store import OxigraphStore
-from kg.remote_store import (
+from kg.stores.embedded import OxigraphStore
+from kg.stores.remote import (
     PASSWORD_ENV,
     USER_ENV,
     BadResponseError,
@@ -37,7 +38,6 @@ from kg.remote_store import (
     StoreTimeoutError,
     StoreUnreachableError,
 )
-from kg.vocab import episode_graph
 
 G = episode_graph("safety")
 XSD = "http://www.w3.org/2001/XMLSchema#"

@@ -12,9 +12,12 @@ from click.testing import CliRunner
 from rdflib import Literal, URIRef
 from virtuoso import DBA_PASSWORD, DBA_USER
 
+from kg.base.vocab import STAGING_BASE, episode_graph
 from kg.cli import main
-from kg.embedded_store import OxigraphStore
-from kg.remote_store import (
+from kg.stores.base import GraphExistsError, RdfFormat, RdfSyntaxError, StoreError
+from kg.stores.embedded import OxigraphStore
+from kg.stores.factory import open_store
+from kg.stores.remote import (
     PASSWORD_ENV,
     USER_ENV,
     RemoteConfig,
@@ -22,8 +25,6 @@ from kg.remote_store import (
     _ntriples_chunks,
     load_config,
 )
-from kg.store import GraphExistsError, RdfFormat, RdfSyntaxError, StoreError, open_store
-from kg.vocab import STAGING_BASE, episode_graph
 
 G = "https://w3id.org/scenekg/graph/test-remote-store"
 XSD = "http://www.w3.org/2001/XMLSchema#"

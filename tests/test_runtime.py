@@ -1,4 +1,4 @@
-"""kg.runtime.tune_memory: numpy's huge-page advice off only under a stalling THP policy, and
+"""kg.base.runtime.tune_memory: numpy's huge-page advice off only under a stalling THP policy, and
 never against the user's NUMPY_MADVISE_HUGEPAGE."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kg.runtime import thp_defrag_policy, tune_memory, usable_cores
+from kg.base.runtime import thp_defrag_policy, tune_memory, usable_cores
 
 _CORE = getattr(np, "_core", None) or np.core
 

@@ -1,4 +1,4 @@
-"""The glue trace → calculi → Facts (kg.scene_grounding): the declared pair choice, the fact
+"""The glue trace → calculi → Facts (kg.grounding.scene): the declared pair choice, the fact
 types produced, the noise parameters, masked samples, and the conventions that make the
 definitions' exact ``meets`` hold on sensed data."""
 
@@ -9,9 +9,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from kg.grounding.interactions import load_definitions
-from kg.grounding.vocabulary import rcc8
-from kg.scene_grounding import (
+from kg.base.vocab import ACT, QS
+from kg.grounding.rules.interactions import load_definitions
+from kg.grounding.scene import (
     DEFAULT_SPEC,
     GroundingSpec,
     NoiseParams,
@@ -21,9 +21,9 @@ from kg.scene_grounding import (
     ground_trace,
     select_pairs,
 )
-from kg.vocab import ACT, QS
-from perception.synthetic_building import make_navigation_episode
-from perception.synthetic_kitchen import keyframe_track, make_kitchen_episode
+from kg.grounding.vocabulary import rcc8
+from kg.synthetic.building import make_navigation_episode
+from kg.synthetic.kitchen import keyframe_track, make_kitchen_episode
 from perception.trace import Entity, Trace
 
 HAND_HALF = (0.04, 0.04, 0.02)

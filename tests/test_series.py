@@ -6,12 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kg.grounding import allen, block_algebra, lr, motion, opra, qdc, rcc
+from kg.base.vocab import QS
 from kg.grounding.geometry import Boxes, OrientedPoints, Points
 from kg.grounding.series import RelationSeries
+from kg.grounding.space import block_algebra, lr, motion, opra, qdc, rcc
+from kg.grounding.time import allen
 from kg.grounding.vocabulary import UNKNOWN, members, rcc5, rcc8
 from kg.grounding.vocabulary import opra as opra_calculus
-from kg.vocab import QS
 
 R8 = rcc8()
 

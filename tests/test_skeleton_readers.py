@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from kg.synthetic.skeletons import make_skeleton_scene
 from perception.body_model import body_model
 from perception.readers import (
     read_msr_action3d,
@@ -23,7 +24,6 @@ from perception.readers import (
 )
 from perception.readers.kinect_v1 import write_msr_action3d, write_utkinect_joints
 from perception.skeleton_recording import ReidentifyParams, SkeletonFormatError, reidentify
-from perception.synthetic_skeletons import make_skeleton_scene
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 NTU = DATA / "ntu-rgbd-skeleton-samples"

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from kg.vocab import ACT, QS
+from kg.base.vocab import ACT, QS
+from kg.synthetic.skeletons import make_skeleton_scene
 from perception.body_model import body_model
 from perception.skeleton_trace import SkeletonTraceParams, skeleton_trace, transform_joints
-from perception.synthetic_skeletons import make_skeleton_scene
 
 
 def test_entities_and_hand_boxes():

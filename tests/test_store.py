@@ -5,9 +5,10 @@ from __future__ import annotations
 import pytest
 from rdflib import Literal, URIRef
 
-from kg.embedded_store import OxigraphStore
-from kg.store import GraphExistsError, QuerySyntaxError, RdfSyntaxError, open_store
-from kg.vocab import STAGING_BASE
+from kg.base.vocab import STAGING_BASE
+from kg.stores.base import GraphExistsError, QuerySyntaxError, RdfSyntaxError
+from kg.stores.embedded import OxigraphStore
+from kg.stores.factory import open_store
 
 G = "https://example.org/graph/a"
 NT_OLD = b"<https://e.org/s> <https://e.org/p> <https://e.org/old> .\n"
@@ -115,7 +116,7 @@ def test_a_graph_under_a_loading_marker_is_invisible_and_dropped_on_reopen(tmp_p
     # What a crash in the middle of a first load leaves behind: the marker and part of the data.
     import pyoxigraph as ox
 
-    from kg.embedded_store import _LOADING
+    from kg.stores.embedded import _LOADING
 
     with open_store(tmp_path / "kg") as store:
         store.replace_graph("https://example.org/graph/kept", NT_OLD)
@@ -136,7 +137,7 @@ def test_a_graph_under_a_loading_marker_is_invisible_and_dropped_on_reopen(tmp_p
 
 _KILLED_LOADER = """
 import sys
-from kg.store import open_store
+from kg.stores.factory import open_store
 def chunks():
     for i in range(400):
         yield b"".join(b'<https://e.org/s%d> <https://e.org/p> "%d" .\\n' % (i * 5000 + j, j)

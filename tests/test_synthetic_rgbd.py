@@ -1,4 +1,4 @@
-"""Synthetic RGB-D recordings (perception/synthetic_rgbd.py): folder format, frames, clouds,
+"""Synthetic RGB-D recordings (kg/synthetic/rgbd.py): folder format, frames, clouds,
 occlusion, colours and determinism, checked against the generator's ground truth."""
 
 from __future__ import annotations
@@ -12,10 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from perception.pointcloud_io import read_point_cloud
-from perception.readers.ntu_skeleton import read_ntu_skeleton
-from perception.recording_manifest import read_manifest
-from perception.synthetic_rgbd import (
+from kg.synthetic.rgbd import (
     CLASS_OF_KIND,
     SyntheticRecordingError,
     arm_spheres_map,
@@ -24,7 +21,10 @@ from perception.synthetic_rgbd import (
     kinect_to_map,
     write_synthetic_recording,
 )
-from perception.synthetic_tabletop import LABEL_FLOOR, LABEL_NONE, LABEL_OCCLUDER, LABEL_TABLE
+from kg.synthetic.tabletop import LABEL_FLOOR, LABEL_NONE, LABEL_OCCLUDER, LABEL_TABLE
+from perception.pointcloud_io import read_point_cloud
+from perception.readers.ntu_skeleton import read_ntu_skeleton
+from perception.recording_manifest import read_manifest
 from perception.tabletop.colour import ColourPrototypes, rgb_to_lab
 from perception.tabletop.evaluation import match_objects
 from perception.tabletop.segmentation import segment_frame

@@ -11,7 +11,7 @@ import shapely
 from shapely.geometry import LineString, Point, box
 from shapely.ops import substring
 
-from perception.synthetic_scan import (
+from kg.synthetic.scan import (
     CLUTTER,
     FLOOR,
     LINTEL,

@@ -5,9 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from perception.body_model import body_model
-from perception.readers import read_ntu_skeleton
-from perception.synthetic_skeletons import (
+from kg.synthetic.skeletons import (
     FOREARM_M,
     GRIP_GAP_M,
     TABLE_EDGE_MARGIN_M,
@@ -18,6 +16,8 @@ from perception.synthetic_skeletons import (
     make_long_recording,
     make_skeleton_scene,
 )
+from perception.body_model import body_model
+from perception.readers import read_ntu_skeleton
 
 
 def test_seeded_and_deterministic():

@@ -7,14 +7,14 @@ import json
 import numpy as np
 import pytest
 
-from perception.pointcloud_io import UnitsError
-from perception.synthetic_tabletop import (
+from kg.synthetic.tabletop import (
     DEFAULT_COLOURS,
     LABEL_TABLE,
     default_camera,
     random_scene,
     render_frame,
 )
+from perception.pointcloud_io import UnitsError
 from perception.tabletop.colour import ColourPrototypes, rgb_to_lab
 from perception.tabletop.evaluation import match_objects, summarise
 from perception.tabletop.segmentation import LABEL_TABLE as SEG_TABLE

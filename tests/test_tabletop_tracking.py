@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from perception.synthetic_tabletop import Intrinsics, occlusion_sequence
+from kg.synthetic.tabletop import Intrinsics, occlusion_sequence
 from perception.tabletop.evaluation import match_objects
 from perception.tabletop.params import SegmentationParams, TrackingParams
 from perception.tabletop.segmentation import segment_frame

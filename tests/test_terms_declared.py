@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from kg import validate
-from kg.resources import ontology_files, queries_dir
-from kg.term_usage import terms_in_text
+from kg.base.resources import ontology_files, queries_dir
+from kg.validation import ontology as validate
+from kg.validation.term_usage import terms_in_text
 
 ROOT = Path(__file__).resolve().parent.parent
 SOURCES = sorted(

@@ -1,4 +1,5 @@
-"""The timeline picture (kg/timeline.py): rows, links, permissions, a real PNG, bad input."""
+"""The timeline picture (kg/presentation/timeline.py): rows, links, permissions, a real PNG, bad
+input."""
 
 from __future__ import annotations
 
@@ -24,8 +25,8 @@ from test_online_engine import (
 )
 
 from kg.grounding.facts import MAX_ARGS, Facts
-from kg.grounding.online_engine import batch_episode
-from kg.timeline import _label, plot_timeline
+from kg.grounding.rules.online_engine import batch_episode
+from kg.presentation.timeline import _label, plot_timeline
 
 pytest.importorskip("matplotlib")
 

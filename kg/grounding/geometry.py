@@ -329,7 +329,7 @@ class Polylines(_Entities):
     used per entity (the rest is padding). ``closed`` says whether the last vertex joins the
     first. A polygon needs at least 3 vertices (checked here) and must not self-intersect nor
     have zero area (checked with shapely by :meth:`check_simple`, which
-    :mod:`kg.grounding.rcc` calls for the polygons it uses; the error names entity and frame).
+    :mod:`kg.grounding.space.rcc` calls for the polygons it uses; the error names entity and frame).
     """
 
     vertices: np.ndarray
@@ -383,7 +383,7 @@ class Polylines(_Entities):
     def check_simple(self, entities=None) -> None:
         """Raise :class:`GeometryError` naming entity and frame if a valid sample of a chosen
         polygon (default: all) self-intersects or has zero area (shapely's validity)."""
-        from kg.grounding.rcc_polygons import polygons_of
+        from kg.grounding.space.rcc_polygons import polygons_of
 
         ents = np.arange(self.n_entities) if entities is None else np.asarray(entities)
         polygons_of(self, np.unique(ents))

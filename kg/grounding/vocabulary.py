@@ -18,8 +18,8 @@ from rdflib import Graph, URIRef
 from rdflib.collection import Collection
 from rdflib.namespace import OWL, RDFS
 
-from kg.resources import ontology_dir
-from kg.vocab import QS
+from kg.base.resources import ontology_dir
+from kg.base.vocab import QS
 
 #: Integer code for "unknown" (a masked or missing sample) in every relation series.
 UNKNOWN = -1
@@ -179,7 +179,7 @@ def members(calc: Calculus, relation_iri: str) -> frozenset[int]:
 
 @cache
 def opra(granularity: int) -> Calculus:
-    """The base relations of OPRA_m as a calculus, in code order (:mod:`kg.grounding.opra`).
+    """The base relations of OPRA_m as a calculus, in code order (:mod:`kg.grounding.space.opra`).
 
     OPRA_m has 16m² + 4m base relations, which the ontology does not enumerate as classes: an
     ``qs:OPRAFluent`` node carries its granularity and sectors. So every code maps to the IRI

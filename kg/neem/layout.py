@@ -34,7 +34,7 @@ import rdflib
 from rdflib import RDF, Literal, URIRef
 from rdflib.namespace import OWL, XSD
 
-from kg.embedded_store import OxigraphStore
+from kg.base.vocab import ACT, ONTOLOGY_GRAPH
 from kg.neem.narrative import (
     DUL,
     SOMA,
@@ -44,8 +44,8 @@ from kg.neem.narrative import (
     neem_query,
 )
 from kg.neem.tf import poses_from_store, tf_lines
-from kg.store import TripleStore
-from kg.vocab import ACT, ONTOLOGY_GRAPH
+from kg.stores.base import TripleStore
+from kg.stores.embedded import OxigraphStore
 
 __all__ = [
     "FORMATS",

@@ -41,10 +41,10 @@ import rdflib
 from rdflib import RDF, RDFS, Literal, URIRef
 from rdflib.namespace import OWL, XSD
 
-from kg.query_files import QueryFile, parse_query_file
-from kg.resources import queries_dir
-from kg.store import TripleStore
-from kg.vocab import ACT, ONTOLOGY_GRAPH, episode_base, episode_graph
+from kg.base.resources import queries_dir
+from kg.base.vocab import ACT, ONTOLOGY_GRAPH, episode_base, episode_graph
+from kg.stores.base import TripleStore
+from kg.stores.query_files import QueryFile, parse_query_file
 
 __all__ = [
     "DUL",
@@ -202,7 +202,8 @@ def build_narrative(
     Parameters
     ----------
     store : TripleStore
-        Holds the episode's named graph and the ontology graph (``kg.loading.load_ontology``).
+        Holds the episode's named graph and the ontology graph
+        (``kg.stores.loading.load_ontology``).
     episode_id : str
     activity : str
         Class IRI of the episode's activity (e.g. ``act:MakingSandwich``); its

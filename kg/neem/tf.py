@@ -32,8 +32,8 @@ from datetime import UTC, datetime
 import numpy as np
 from rdflib import URIRef
 
-from kg.store import TripleStore
-from kg.vocab import episode_base, episode_graph
+from kg.base.vocab import episode_base, episode_graph
+from kg.stores.base import TripleStore
 from perception.trace import Trace
 
 __all__ = ["Poses", "TfError", "poses_from_store", "poses_from_trace", "tf_lines"]
@@ -130,7 +130,7 @@ def poses_from_trace(trace: Trace) -> Poses:
 
 def poses_from_store(store: TripleStore, episode_id: str) -> Poses:
     """The positions observed in the store's episode graph (``qs:PositionObservation`` /
-    ``qs:BoxObservation`` of each entity), as written by ``kg.episode_rdf``.
+    ``qs:BoxObservation`` of each entity), as written by ``kg.rdf.episode``.
 
     Raises
     ------

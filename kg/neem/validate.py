@@ -11,7 +11,8 @@
    e.g. ``../shared/data/ontologies/soma/rdfxml``) is consistent for HermiT. The files are
    merged with rdflib into one RDF/XML document without ``owl:imports`` (nothing is fetched;
    owlready2 and HermiT cannot read Turtle) and HermiT (the jar bundled with owlready2) checks
-   only the satisfiability of ``owl:Thing`` (``-k``): the same reasoner ``kg.validate`` uses,
+   only the satisfiability of ``owl:Thing`` (``-k``): the same reasoner ``kg.validation.ontology``
+   uses,
    without the classification ``owlready2.sync_reasoner`` always runs, which takes minutes on
    all of SOMA (about 2 s for ``-k``).
 
@@ -33,9 +34,9 @@ import rdflib
 from rdflib import RDF, URIRef
 from rdflib.namespace import OWL
 
-from kg.embedded_store import OxigraphStore
-from kg.query_files import QueryFile, parse_query_file
-from kg.resources import queries_dir
+from kg.base.resources import queries_dir
+from kg.stores.embedded import OxigraphStore
+from kg.stores.query_files import QueryFile, parse_query_file
 
 __all__ = [
     "SOMA_MODULES",

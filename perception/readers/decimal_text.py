@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kg.runtime import usable_cores
+from kg.base.runtime import usable_cores
 
 #: Bytes per chunk: large enough that the per-chunk Python steps do not matter, small enough
 #: that a chunk's temporaries stay in the cache.

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kg.grounding.intervals import maximal_intervals
+from kg.base.intervals import maximal_intervals
 from perception.tabletop.colour import delta_e
 from perception.tabletop.params import TrackingParams
 from perception.tabletop.segmentation import FrameSegmentation

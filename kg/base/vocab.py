@@ -1,0 +1,79 @@
+"""Namespaces and IRI conventions (see ``docs/ontology-conventions.md``).
+
+The ontology is the only source of term names: code refers to terms through these namespaces,
+and ``tests/test_terms_declared.py`` checks that every ``QS.<term>`` / ``ACT.<term>`` /
+``qs:<term>`` used in the code and in ``queries/`` is declared in ``ontology/``.
+"""
+
+from __future__ import annotations
+
+import re
+
+from rdflib import Namespace
+
+QS = Namespace("https://w3id.org/scenekg/ontology/qs#")
+ACT = Namespace("https://w3id.org/scenekg/ontology/activities#")
+
+QS_ONTOLOGY = "https://w3id.org/scenekg/ontology/qs"
+ACT_ONTOLOGY = "https://w3id.org/scenekg/ontology/activities"
+ALIGNMENT_ONTOLOGY = "https://w3id.org/scenekg/ontology/alignment"
+
+DATA_BASE = "https://w3id.org/scenekg/data/"
+GRAPH_BASE = "https://w3id.org/scenekg/graph/"
+#: Graphs being written live here until they are switched in; queries never see them.
+STAGING_BASE = "https://w3id.org/scenekg/staging/"
+ONTOLOGY_GRAPH = GRAPH_BASE + "ontology"
+
+XSD = "http://www.w3.org/2001/XMLSchema#"
+
+#: Width (s) of the time buckets of ``qs:timeBucket``: an interval lists the buckets it overlaps,
+#: so "what holds at t" is an index lookup of bucket ``floor(t / TIME_BUCKET_S)``.
+TIME_BUCKET_S = 10.0
+
+#: Prefixes every shipped query may use without declaring them.
+PREFIXES: dict[str, str] = {
+    "qs": str(QS),
+    "act": str(ACT),
+    "rdf": "http://www.w3.org/1999/02/22-rdf-syntax-ns#",
+    "rdfs": "http://www.w3.org/2000/01/rdf-schema#",
+    "owl": "http://www.w3.org/2002/07/owl#",
+    "xsd": XSD,
+    "skos": "http://www.w3.org/2004/02/skos/core#",
+    "prov": "http://www.w3.org/ns/prov#",
+}
+
+_EPISODE_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
+
+
+def check_episode_id(episode_id: str) -> str:
+    """Return ``episode_id`` if it is usable inside an IRI, else raise ``ValueError``.
+
+    Episode ids become path segments of IRIs, so only letters, digits, ``_``, ``.`` and ``-``
+    are allowed (at most 128 characters, not starting with punctuation).
+    """
+    if not _EPISODE_ID.match(episode_id):
+        raise ValueError(
+            f"episode id {episode_id!r} is not usable in an IRI: use letters, digits, '_', '.' "
+            "or '-' (1-128 characters, starting with a letter or digit)"
+        )
+    return episode_id
+
+
+def episode_graph(episode_id: str) -> str:
+    """The named graph holding one episode (replaced or deleted as a unit)."""
+    return GRAPH_BASE + check_episode_id(episode_id)
+
+
+def episode_base(episode_id: str) -> str:
+    """The IRI prefix of everything minted for one episode (entities, fluents, intervals)."""
+    return DATA_BASE + check_episode_id(episode_id) + "/"
+
+
+def map_graph(map_id: str) -> str:
+    """The named graph of one map (replaced as a unit when the map is re-extracted)."""
+    return GRAPH_BASE + "map/" + check_episode_id(map_id)
+
+
+def map_base(map_id: str) -> str:
+    """The IRI prefix of every individual of one map."""
+    return DATA_BASE + "map/" + check_episode_id(map_id) + "/"

@@ -1,0 +1,6 @@
+"""The ``scenekg`` command (``scenekg --help``): ``demo``, ``ground``, ``floorplan``, ``load``,
+``query``, ``export``, ``neem``, ``validate``."""
+
+from kg.cli.main import main
+
+__all__ = ["main"]

@@ -1,0 +1,537 @@
+"""Fact tables and the matching of definition conditions against them, with the joins.
+
+A :class:`Matcher` holds fact tables (fluents, then each batch of derived occurrences) and
+answers one condition at a time as a relation of variable columns and intervals
+(:class:`_Relation`): facts of every type in the condition class's closure, fluents as maximal
+intervals per argument tuple (:meth:`Matcher._coalesce`), class constraints applied. The joins
+combine relations on shared variables and one Allen constraint at a time, vectorised (numpy
+sorting and ``searchsorted``; :func:`_join_condition`). Used by
+:mod:`kg.grounding.rules.interactions`
+and :mod:`kg.grounding.rules.permissions`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kg.grounding.facts import MAX_ARGS, EntityTable, Facts
+from kg.grounding.time.allen import relate_intervals
+
+try:  # the shared sort/sweep Allen join (issue #4 §2); the engine's own is the fallback
+    from kg.grounding.time.allen_lists import allen_join as _allen_join
+except ImportError:  # pragma: no cover - only while allen_lists is absent
+    _allen_join = None
+from kg.base.vocab import QS
+from kg.grounding.rules.definitions import (
+    _B,
+    _BI,
+    _D,
+    _DI,
+    _EQ,
+    _F,
+    _FI,
+    _M,
+    _MI,
+    _O,
+    _OI,
+    _S,
+    _SI,
+    FLUENT_ROLES,
+    Condition,
+    RuleSet,
+    _Variables,
+)
+
+# --------------------------------------------------------------------------------------------
+# Fact tables
+# --------------------------------------------------------------------------------------------
+
+
+def concat_facts(*tables: Facts) -> Facts:
+    """One table holding the rows of all ``tables`` (types united, fact ids kept)."""
+    types = tuple(dict.fromkeys(t for f in tables for t in f.types))
+    index = {t: i for i, t in enumerate(types)}
+    parts = []
+    for f in tables:
+        remap = np.array([index[t] for t in f.types], dtype=np.int32)
+        parts.append(remap[f.type] if len(f) else np.zeros(0, np.int32))
+    cat = np.concatenate
+    return Facts(
+        types,
+        cat(parts).astype(np.int32) if parts else np.zeros(0, np.int32),
+        cat([f.args for f in tables]) if tables else np.zeros((0, MAX_ARGS), np.int64),
+        cat([f.begin for f in tables]) if tables else np.zeros(0, np.int64),
+        cat([f.end for f in tables]) if tables else np.zeros(0, np.int64),
+        cat([f.open_end for f in tables]) if tables else np.zeros(0, bool),
+        cat([f.fact_id for f in tables]) if tables else np.zeros(0, np.int64),
+    )
+
+
+class _Table:
+    """A Facts table with its rows grouped by type (for fast condition matching)."""
+
+    def __init__(self, facts: Facts) -> None:
+        self.facts = facts
+        self.order = np.argsort(facts.type, kind="stable")
+        counts = (
+            np.bincount(facts.type, minlength=len(facts.types))
+            if len(facts)
+            else np.zeros(len(facts.types), np.int64)
+        )
+        self.starts = np.concatenate([[0], np.cumsum(counts)])
+        self.present = frozenset(t for t, c in zip(facts.types, counts, strict=True) if c)
+
+    def rows(self, type_index: int) -> np.ndarray:
+        return self.order[self.starts[type_index] : self.starts[type_index + 1]]
+
+
+@dataclass
+class _Relation:
+    """The matches of one condition: variable columns and intervals, one row per match.
+
+    ``ref[i] >= 0`` is the fact id the row was matched with; ``ref[i] < 0`` means a union of
+    several facts (a maximal interval no single fact covers): group ``g = -ref[i] - 1``, whose
+    fact ids are ``group_ids[group_ptr[g]:group_ptr[g + 1]]``.
+    """
+
+    cols: dict[str, np.ndarray]
+    begin: np.ndarray
+    end: np.ndarray
+    open: np.ndarray
+    ref: np.ndarray
+    group_ptr: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
+    group_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+
+    def __len__(self) -> int:
+        return int(self.begin.shape[0])
+
+    def take(self, idx: np.ndarray) -> _Relation:
+        return _Relation(
+            {v: c[idx] for v, c in self.cols.items()},
+            self.begin[idx],
+            self.end[idx],
+            self.open[idx],
+            self.ref[idx],
+            self.group_ptr,
+            self.group_ids,
+        )
+
+    def sources(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(position in ``rows``, fact id) pairs grounding the given rows."""
+        ref = self.ref[rows]
+        single = np.flatnonzero(ref >= 0)
+        multi = np.flatnonzero(ref < 0)
+        if multi.size == 0:
+            return single, ref[single]
+        g = -ref[multi] - 1
+        owner, pos = _expand(self.group_ptr[g], self.group_ptr[g + 1])
+        return (
+            np.concatenate([single, multi[owner]]),
+            np.concatenate([ref[single], self.group_ids[pos]]),
+        )
+
+
+class Matcher:
+    """Matches conditions against fact tables, for one rule set and one entity table.
+
+    Used by :func:`evaluate` and by ``kg.grounding.rules.permissions``.
+    """
+
+    def __init__(self, rules: RuleSet, entities: EntityTable) -> None:
+        self.rules = rules
+        self.entities = entities
+        self.n = len(entities.names)
+        self.defined = set(rules.defined_classes)
+        self.tables: list[_Table] = []
+        self._cache: dict[tuple, _Relation] = {}
+        self._is_a: dict[tuple[str, ...], np.ndarray] = {}
+        depth = []
+        parent = np.asarray(entities.part_of, dtype=np.int64)
+        current = parent.copy()
+        for _ in range(max(self.n, 1)):
+            if not (current >= 0).any():
+                break
+            depth.append(current)
+            current = np.where(current >= 0, parent[np.maximum(current, 0)], -1)
+        self.ancestors = np.stack(depth, axis=1) if depth else np.full((self.n, 1), -1)
+
+    def add(self, facts: Facts) -> None:
+        self.tables.append(_Table(facts))
+
+    def is_a(self, alternatives: tuple[str, ...]) -> np.ndarray:
+        """Mask over entities: the entity's class is below any of ``alternatives``.
+
+        Cached per instance (a cache on the method would keep every Matcher alive)."""
+        mask = self._is_a.get(alternatives)
+        if mask is None:
+            below = set().union(*(self.rules.ontology.closure(k) for k in alternatives))
+            mask = np.array([c in below for c in self.entities.classes] + [False], dtype=bool)
+            self._is_a[alternatives] = mask
+        return mask
+
+    def var_mask(self, variables: _Variables, var: str) -> np.ndarray | None:
+        """Mask over entities (and the trailing "no entity" slot): the classes ``var`` must
+        have (every constraint, any of its alternatives) and must not have; None: no
+        constraint."""
+        alts = variables.classes.get(var)
+        banned = variables.excluded.get(var)
+        if not alts and not banned:
+            return None
+        mask = np.ones(self.n + 1, dtype=bool)
+        for alt in alts or ():
+            mask &= self.is_a(alt)
+        if banned:
+            mask &= ~self.is_a(banned)
+        mask[-1] = False  # index -1 (no entity) never satisfies a class constraint
+        return mask
+
+    def _positions(self, type_iri: str, wanted: tuple[str, ...]) -> list[int] | None:
+        roles = self.rules.roles_of(type_iri) if type_iri in self.defined else None
+        roles = roles if roles is not None else FLUENT_ROLES
+        if any(r not in roles for r in wanted):
+            return None
+        return [roles.index(r) for r in wanted]
+
+    def match(self, cond: Condition, variables: _Variables) -> _Relation:
+        """All matches of ``cond``, with the class constraints of ``variables`` applied."""
+        raw = self._raw(cond.fact_type, tuple(a.role for a in cond.arguments))
+        cols: dict[str, np.ndarray] = {}
+        keep = np.ones(len(raw), dtype=bool)
+        for a in cond.arguments:
+            col = raw.cols[a.role]
+            if a.variable in cols:
+                keep &= cols[a.variable] == col
+            else:
+                cols[a.variable] = col
+        for var, col in cols.items():
+            mask = self.var_mask(variables, var)
+            if mask is not None:
+                keep &= mask[col]
+        rel = _Relation(cols, raw.begin, raw.end, raw.open, raw.ref, raw.group_ptr, raw.group_ids)
+        return rel if keep.all() else rel.take(np.flatnonzero(keep))
+
+    def _raw(self, fact_type: str, roles: tuple[str, ...]) -> _Relation:
+        """Facts matching ``fact_type``, columns keyed by role, as maximal intervals for
+        fluents. Cached per fact type, roles and number of tables (derived facts come in
+        new tables)."""
+        onto = self.rules.ontology
+        full = onto.closure(fact_type)
+        restricted = onto.restricted(fact_type)
+        base = restricted[0] if restricted is not None else frozenset()
+        relevant = tuple(
+            i for i, tb in enumerate(self.tables) if any(t in full or t in base for t in tb.present)
+        )
+        key = (fact_type, roles, relevant)
+        if key in self._cache:
+            return self._cache[key]
+        interactions = onto.closure(str(QS.Interaction))
+        parts: list[tuple[np.ndarray, ...]] = []
+        n_types = 0
+        any_defined = False
+        for table in (self.tables[i] for i in relevant):
+            f = table.facts
+            for ti, t in enumerate(f.types):
+                extra: tuple[tuple[int, str], ...] = ()
+                if t in full:
+                    pass
+                elif restricted is not None and t in restricted[0]:
+                    extra = restricted[1]
+                else:
+                    continue
+                rows = table.rows(ti)
+                if rows.size == 0:
+                    continue
+                pos = self._positions(t, roles)
+                if pos is None:
+                    continue
+                n_types += 1
+                any_defined |= t in self.defined or t in interactions
+                if extra:
+                    keep = np.ones(rows.size, dtype=bool)
+                    for p, k in extra:
+                        keep &= self.is_a((k,))[f.args[rows, p]]
+                    rows = rows[keep]
+                parts.append(
+                    (
+                        *(f.args[rows, p] for p in pos),
+                        f.begin[rows],
+                        f.end[rows],
+                        f.open_end[rows],
+                        f.fact_id[rows],
+                    )
+                )
+        k = len(roles)
+        if parts:
+            cat = [np.concatenate([p[i] for p in parts]) for i in range(k + 4)]
+        else:
+            cat = [np.zeros(0, np.int64)] * (k + 2) + [np.zeros(0, bool), np.zeros(0, np.int64)]
+        cols = {r: c.astype(np.int64, copy=False) for r, c in zip(roles, cat[:k], strict=True)}
+        rel = _Relation(cols, cat[k], cat[k + 1], cat[k + 2], cat[k + 3])
+        if n_types > 1 and not any_defined:
+            rel = self._coalesce(rel)
+        self._cache[key] = rel
+        return rel
+
+    def _coalesce(self, rel: _Relation) -> _Relation:
+        """Maximal intervals per argument tuple: union of overlapping or meeting rows."""
+        if len(rel) == 0:
+            return rel
+        key = _dense_key([rel.cols[v] for v in sorted(rel.cols)], self.n)
+        span = int(rel.end.max()) + 2
+        key = (
+            np.unique(key, return_inverse=True)[1].reshape(-1)
+            if key.max() >= 2**62 // span
+            else key
+        )
+        comp = key * span
+        comp += rel.begin
+        order = np.argsort(comp, kind="stable")
+        b, e, o = rel.begin[order], rel.end[order], rel.open[order]
+        ref = rel.ref[order]
+        base = comp[order]
+        base -= b  # key * span, sorted
+        run_max = base + e
+        np.maximum.accumulate(run_max, out=run_max)
+        run_max -= base
+        start = np.ones(b.shape, dtype=bool)
+        start[1:] = (base[1:] != base[:-1]) | (b[1:] > run_max[:-1])
+        run = np.cumsum(start) - 1
+        first = np.flatnonzero(start)
+        rb = b[first]
+        re = np.maximum.reduceat(e, first)
+        at_end = e == re[run]
+        # open when some row reaching the run's end is open
+        ro = np.zeros(first.shape, dtype=bool)
+        ro[run[at_end & o]] = True
+        cover = at_end & (b == rb[run])
+        out_ref = np.full(first.shape, -1, dtype=np.int64)
+        cover_idx = np.flatnonzero(cover)[::-1]
+        out_ref[run[cover_idx]] = ref[cover_idx]  # the first covering row wins
+        # unions that no single fact covers: grounded in all their rows
+        uncovered = out_ref < 0
+        members = np.flatnonzero(uncovered[run])
+        counts = np.bincount(run[members], minlength=first.size)[uncovered]
+        group_ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        out_ref[uncovered] = -1 - np.arange(int(uncovered.sum()))
+        picked = order[first]
+        cols = {v: c[picked] for v, c in rel.cols.items()}
+        return _Relation(cols, rb, re, ro, out_ref, group_ptr, ref[members])
+
+
+def _joint_keys(
+    lcols: list[np.ndarray], rcols: list[np.ndarray], n_entities: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Small non-negative int64 keys, in one key space for both sides, for tuples of entity
+    columns (-1 allowed): equal tuples get equal keys. Mixed radix when it is small, else
+    ranks (``np.unique``) of both sides together."""
+    nl = lcols[0].shape[0] if lcols else 0
+    nr = rcols[0].shape[0] if rcols else 0
+    if not lcols:
+        return np.zeros(nl, np.int64), np.zeros(nr, np.int64)
+    base = n_entities + 1
+    if base ** len(lcols) < 2**62:
+        keys = []
+        for cols in (lcols, rcols):
+            key = np.zeros(cols[0].shape[0], np.int64)
+            for c in cols:
+                key = key * base + (c + 1)
+            keys.append(key)
+        if base ** len(lcols) < 2**31:
+            return keys[0], keys[1]
+        inv = np.unique(np.concatenate(keys), return_inverse=True)[1].reshape(-1)
+    else:
+        stacked = np.concatenate([np.stack(lcols, axis=1), np.stack(rcols, axis=1)])
+        inv = np.unique(stacked, axis=0, return_inverse=True)[1].reshape(-1)
+    inv = inv.astype(np.int64)
+    return inv[:nl], inv[nl:]
+
+
+def _dense_key(cols: list[np.ndarray], n_entities: int) -> np.ndarray:
+    """As :func:`_joint_keys`, for one side."""
+    return _joint_keys(cols, [c[:0] for c in cols], n_entities)[0]
+
+
+# --------------------------------------------------------------------------------------------
+# Joins
+# --------------------------------------------------------------------------------------------
+
+
+def _expand(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For ranges ``[lo[i], hi[i])``: (owner i, position) for every position in every range."""
+    counts = np.maximum(hi - lo, 0)
+    total = int(counts.sum())
+    owner = np.repeat(np.arange(lo.shape[0]), counts)
+    if total == 0:
+        return owner, np.zeros(0, np.int64)
+    starts = np.cumsum(counts) - counts
+    pos = np.arange(total) - np.repeat(starts - lo, counts)
+    return owner, pos
+
+
+def _range_join(
+    lkey: np.ndarray,
+    lo_val: np.ndarray,
+    hi_val: np.ndarray,
+    rkey: np.ndarray,
+    rval: np.ndarray,
+    scale: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i, j) with ``lkey[i] == rkey[j]`` and ``lo_val[i] <= rval[j] <= hi_val[i]``.
+
+    Sort the right side by (key, value) once and find each left row's range with two
+    ``searchsorted`` calls: O((n + m) log m + output).
+    """
+    comp = rkey * scale + rval
+    order = np.argsort(comp, kind="stable")
+    comp = comp[order]
+    base = lkey * scale
+    lo = np.searchsorted(comp, base + np.maximum(lo_val, 0), side="left")
+    hi = np.searchsorted(comp, base + np.minimum(hi_val, scale - 1), side="right")
+    hi = np.where(hi_val >= np.maximum(lo_val, 0), hi, lo)
+    owner, pos = _expand(lo, hi)
+    return owner, order[pos]
+
+
+def _allen_ok(lb, le, lo, rb, re, ro, relations: frozenset[int], max_gap: int | None) -> np.ndarray:
+    """Which pairs satisfy ``rel(left, right) in relations`` for every possible true end of an
+    open interval (observed end, or later)."""
+
+    def ok(b1, e1, b2, e2) -> np.ndarray:
+        codes = relate_intervals(b1, e1, b2, e2)
+        good = np.isin(codes, list(relations))
+        if max_gap is not None:
+            good &= ~((codes == _B) & (b2 - e1 > max_gap))
+            good &= ~((codes == _BI) & (b1 - e2 > max_gap))
+        return good
+
+    good = ok(lb, le, rb, re)
+    unsure = np.flatnonzero(good & (lo | ro))
+    if unsure.size:
+        b1, e1 = lb[unsure].astype(float), le[unsure].astype(float)
+        b2, e2 = rb[unsure].astype(float), re[unsure].astype(float)
+        o1, o2 = lo[unsure], ro[unsure]
+        agree = ok(b1, np.where(o1, np.inf, e1), b2, e2) & ok(b1, e1, b2, np.where(o2, np.inf, e2))
+        good[unsure] = agree
+    return good
+
+
+def _join_condition(
+    left: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    right: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    relations: frozenset[int] | None,
+    max_gap: int | None = None,
+    unbounded: bool = False,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The join step: pairs (ia, ib) of left and right rows with equal key and, if
+    ``relations`` is given, ``rel(left interval, right interval)`` among them (Allen 1983).
+
+    ``left`` and ``right`` are ``(key, begin, end, open)``. Candidates come from range
+    searches on the right side sorted by (key, bound), one per family of relations, so the
+    cost is output-sensitive, never all pairs of a key:
+
+    - meets: ``right.begin == left.end``; met by: ``right.end == left.begin``;
+    - starts / started by / equals: equal begins; finishes / finished by: equal ends;
+    - overlaps, overlapped by, during, contains (and all relations that share time): the
+      closed intersection, found as ``right.begin ∈ [left.begin, left.end]`` plus
+      ``left.begin ∈ (right.begin, right.end]`` (disjoint cases);
+    - before: ``right.begin ∈ (left.end, left.end + max_gap]``; after likewise.
+
+    The candidates are then filtered exactly (``relate_intervals``, with open ends).
+    With ``relations`` this delegates to ``kg.grounding.time.allen_lists.allen_join`` (the shared
+    implementation of the same method) when that module is present; an unbounded
+    before/after is passed as a gap of the whole data span.
+    """
+    lkey, lb, le, lo = left
+    rkey, rb, re, ro = right
+    if lkey.size == 0 or rkey.size == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    if relations is not None and _allen_join is not None:
+        rels = set(relations)
+        gap = None
+        if rels & {_B, _BI}:
+            span = int(max(le.max(), re.max()) - min(lb.min(), rb.min())) + 1
+            gap = span if unbounded or max_gap is None else int(max_gap)
+            if gap < 1:  # a gap of at least one frame is what before means
+                rels -= {_B, _BI}
+                gap = None
+        pairs = _allen_join(
+            lkey, lb, le, rkey, rb, re, rels, open_a=lo, open_b=ro, max_gap_frames=gap
+        )
+        return pairs.ia, pairs.ib
+    return _join_condition_own(left, right, relations, max_gap, unbounded)
+
+
+def _join_condition_own(
+    left: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    right: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    relations: frozenset[int] | None,
+    max_gap: int | None = None,
+    unbounded: bool = False,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The engine's own implementation of :func:`_join_condition` (same method as
+    ``kg.grounding.time.allen_lists.allen_join``, which is used when present; tests check that the
+    two agree)."""
+    lkey, lb, le, lo = left
+    rkey, rb, re, ro = right
+    if lkey.size == 0 or rkey.size == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    if relations is None:  # equi-join on the key only
+        zeros_l, zeros_r = np.zeros_like(lkey), np.zeros_like(rkey)
+        return _range_join(lkey, zeros_l, zeros_l, rkey, zeros_r, 1)
+    t_max = int(max(le.max(), re.max())) + 1
+    gap = t_max if unbounded or max_gap is None else int(max_gap)
+    scale = t_max + gap + 2
+    families = set()
+    for r in relations:
+        if r in (_O, _OI, _D, _DI):
+            families.add("intersect")
+        elif r == _M:
+            families.add("meets")
+        elif r == _MI:
+            families.add("met_by")
+        elif r in (_S, _SI, _EQ):
+            families.add("begins")
+        elif r in (_F, _FI):
+            families.add("ends")
+        elif r == _B:
+            families.add("before")
+        elif r == _BI:
+            families.add("after")
+    if "intersect" in families:
+        families -= {"meets", "met_by", "begins", "ends"}
+    pairs = []
+    if "intersect" in families:
+        pairs.append(_range_join(lkey, lb, le, rkey, rb, scale))
+        jb, ja = _range_join(rkey, rb + 1, re, lkey, lb, scale)
+        pairs.append((ja, jb))
+    if "meets" in families:
+        pairs.append(_range_join(lkey, le, le, rkey, rb, scale))
+    if "met_by" in families:
+        pairs.append(_range_join(lkey, lb, lb, rkey, re, scale))
+    if "begins" in families:
+        pairs.append(_range_join(lkey, lb, lb, rkey, rb, scale))
+    if "ends" in families:
+        pairs.append(_range_join(lkey, le, le, rkey, re, scale))
+    if "before" in families:
+        pairs.append(_range_join(lkey, le + 1, le + gap, rkey, rb, scale))
+    if "after" in families:
+        pairs.append(_range_join(lkey, lb - gap, lb - 1, rkey, re, scale))
+    ia = np.concatenate([p[0] for p in pairs])
+    ib = np.concatenate([p[1] for p in pairs])
+    if len(pairs) > 1:
+        # the families are disjoint for proper intervals except equal begins and equal ends
+        # (both hold for eq pairs); points can fall into several: deduplicate then only
+        points = bool((lb == le).any() or (rb == re).any())
+        if points or ("begins" in families and "ends" in families):
+            code = ia * rkey.size + ib
+            order = np.argsort(code, kind="stable")
+            keep = np.ones(order.size, dtype=bool)
+            keep[1:] = code[order][1:] != code[order][:-1]
+            dup = order[keep]
+            ia, ib = ia[dup], ib[dup]
+    good = _allen_ok(
+        lb[ia], le[ia], lo[ia], rb[ib], re[ib], ro[ib], relations, None if unbounded else max_gap
+    )
+    return ia[good], ib[good]

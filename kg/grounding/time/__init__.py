@@ -1,0 +1,3 @@
+"""Time: Allen's interval algebra, interval lists and their set operations, maximal intervals of
+relation series (batch and online).
+"""

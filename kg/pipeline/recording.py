@@ -1,0 +1,112 @@
+"""``scenekg ground``: a recording through perception → grounding → graph (issue #5).
+
+An input is a recording folder (with ``recording.toml``, :mod:`perception.recording_manifest`),
+a manifest file, or a bare skeleton file (``.skeleton``, ``joints_*.txt``, ``*_skeleton3D.txt``,
+``.csv``, ``.json``). A bare skeleton file has no mount: its body tracker is taken to stand at
+the map origin (:data:`BARE_SKELETON_MOUNT`: the Kinect's camera-space axes turned so that z is
+up), which is enough for every relation between the persons it sees.
+
+Each input becomes one episode: :func:`perception.recording_trace.recording_trace` builds the
+map-frame trace, :func:`kg.grounding.scene.ground_episode` grounds the calculi, fluents and
+interactions, and :func:`kg.pipeline.episode.load_grounded` writes the episode's named graph as one
+unit,
+with observations at ``observation_rate_hz``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from kg.grounding.rules.interactions import RuleSet, load_definitions
+from kg.pipeline.episode import GroundedEpisode, ground, load_grounded
+from kg.rdf.episode import observation_stride
+from kg.stores.base import TripleStore
+from perception.recording_manifest import (
+    ManifestError,
+    Mount,
+    Recording,
+    SkeletonSource,
+    read_manifest,
+    skeleton_format,
+)
+from perception.recording_trace import PerceptionParams, PerceptionReport, recording_trace
+
+__all__ = [
+    "BARE_SKELETON_MOUNT",
+    "DEFAULT_OBSERVATION_RATE_HZ",
+    "GroundedRecording",
+    "ground_recording",
+    "open_recording",
+]
+
+#: A bare skeleton file's sensor: at the map origin, Kinect camera-space axes (y up → z up).
+BARE_SKELETON_MOUNT = Mount(parent="map", axes="kinect")
+#: Observations written per entity and second (the fluents keep every frame's precision).
+DEFAULT_OBSERVATION_RATE_HZ = 10.0
+
+
+@dataclass
+class GroundedRecording:
+    recording: Recording
+    report: PerceptionReport
+    episode: GroundedEpisode
+
+    @property
+    def occurrences(self) -> dict[str, int]:
+        """Derived occurrences per interaction type (local name)."""
+        d = self.episode.evaluation.derived
+        out: dict[str, int] = {}
+        for i, t in enumerate(d.types):
+            n = int((d.type == i).sum())
+            if n:
+                out[t.rsplit("#", 1)[-1]] = n
+        return out
+
+
+def open_recording(path: str | Path, *, episode_id: str | None = None) -> Recording:
+    """The recording at ``path``: a folder with ``recording.toml``, a manifest, or a skeleton
+    file."""
+    p = Path(path)
+    if p.is_dir():
+        manifest = p / "recording.toml"
+        if not manifest.is_file():
+            raise ManifestError(
+                f"{p}: a recording folder needs a recording.toml (see `scenekg ground --help`)"
+            )
+        recording = read_manifest(manifest)
+    elif p.suffix.lower() == ".toml":
+        recording = read_manifest(p)
+    else:
+        source = SkeletonSource(p.resolve(), skeleton_format(p), "kinect", BARE_SKELETON_MOUNT)
+        recording = Recording(p.stem, f"skeletons from {p.name}", skeletons=source)
+    if episode_id is not None:
+        recording = Recording(
+            episode_id,
+            recording.description,
+            recording.skeletons,
+            recording.clouds,
+            recording.poses,
+            recording.manifest,
+        )
+    return recording
+
+
+def ground_recording(
+    store: TripleStore,
+    recording: Recording,
+    *,
+    params: PerceptionParams | None = None,
+    rules: RuleSet | None = None,
+    observation_rate_hz: float | None = DEFAULT_OBSERVATION_RATE_HZ,
+    progress: Callable[[int], None] | None = None,
+) -> GroundedRecording:
+    """Perceive, ground and load one recording; the store is changed only by the final
+    replacement of the episode's named graph."""
+    rules = rules or load_definitions()
+    trace, report = recording_trace(recording, params, progress=progress)
+    episode = ground(trace, rules)
+    stride = observation_stride(trace.frame_rate, observation_rate_hz)
+    load_grounded(store, episode, rules, observation_stride=stride)
+    return GroundedRecording(recording, report, episode)

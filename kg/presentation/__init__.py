@@ -1,0 +1,2 @@
+"""Answers and episodes for people: the text report and the timeline picture.
+"""

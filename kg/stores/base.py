@@ -1,0 +1,175 @@
+"""The store interface every backend implements (``kg.stores.factory.open_store`` picks one).
+
+Callers see one interface whatever the backend: the embedded Oxigraph store (default, in memory
+or on disk) today, a remote SPARQL 1.1 endpoint later. Results come back as rdflib terms.
+
+Graph model
+-----------
+Each episode lives in its own named graph (``kg.base.vocab.episode_graph``) and the ontology in
+``kg.base.vocab.ONTOLOGY_GRAPH``. Queries see the union of the *live* graphs as their default graph
+(or the graphs a caller names); graphs still being written ("staging" graphs) are never visible.
+
+Loading
+-------
+``replace_graph`` writes the new content to a staging graph and then switches it in with one
+atomic SPARQL ``MOVE``: readers see either the old graph or the new one, never a mix, and a
+failed or interrupted load leaves the old graph untouched. Replacing is the documented
+behaviour of loading into an existing graph; ``refuse_existing=True`` refuses instead.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Iterable, Mapping, Sequence
+from enum import Enum
+from pathlib import Path
+
+from rdflib import Graph
+from rdflib.term import Identifier
+
+from kg.base.vocab import STAGING_BASE
+
+Row = dict[str, Identifier | None]
+Bindings = Mapping[str, object]
+RdfSource = bytes | str | Path | Iterable[bytes]
+
+
+class StoreError(Exception):
+    """A store operation failed; the message says what, where, and what to do."""
+
+
+class QuerySyntaxError(StoreError):
+    """A query or update text does not parse (message names the file and position)."""
+
+
+class RdfSyntaxError(StoreError):
+    """Data given to a load does not parse (message names the file, line and column)."""
+
+
+class GraphExistsError(StoreError):
+    """A load asked to refuse an existing graph found one."""
+
+
+class RdfFormat(Enum):
+    """Serialisations accepted by ``replace_graph`` (values are media types)."""
+
+    N_TRIPLES = "application/n-triples"
+    TURTLE = "text/turtle"
+    RDF_XML = "application/rdf+xml"
+
+    @classmethod
+    def from_path(cls, path: Path) -> RdfFormat:
+        suffix = path.suffix.lower()
+        by_suffix = {
+            ".nt": cls.N_TRIPLES,
+            ".ttl": cls.TURTLE,
+            ".rdf": cls.RDF_XML,
+            ".owl": cls.RDF_XML,
+            ".xml": cls.RDF_XML,
+        }
+        if suffix not in by_suffix:
+            raise StoreError(
+                f"{path}: unknown RDF file type {suffix!r}; use .nt, .ttl, .rdf or .owl"
+            )
+        return by_suffix[suffix]
+
+
+class TripleStore(ABC):
+    """A quad store holding the ontology graph and one named graph per episode."""
+
+    # -- writing -------------------------------------------------------------------------
+    @abstractmethod
+    def replace_graph(
+        self,
+        graph: str,
+        source: RdfSource,
+        *,
+        format: RdfFormat = RdfFormat.N_TRIPLES,
+        refuse_existing: bool = False,
+        source_name: str | None = None,
+    ) -> int:
+        """Atomically replace ``graph`` by the triples of ``source``; return their number.
+
+        ``source`` is serialised RDF (bytes or str), a file path, or an iterable of byte chunks
+        (so generators can stream without building one large string). ``source_name`` names the
+        data in error messages when it is not a file.
+        """
+
+    @abstractmethod
+    def drop_graph(self, graph: str) -> None:
+        """Delete one named graph (no error if it does not exist)."""
+
+    @abstractmethod
+    def update(self, update: str, *, bindings: Bindings | None = None) -> None:
+        """Run a SPARQL 1.1 Update as one transaction; ``$name`` parameters are bound as terms."""
+
+    # -- reading -------------------------------------------------------------------------
+    @abstractmethod
+    def graphs(self) -> list[str]:
+        """The live named graphs, sorted."""
+
+    @abstractmethod
+    def triple_count(self, graph: str | None = None) -> int:
+        """Number of triples in one graph, or in all live graphs."""
+
+    @abstractmethod
+    def select(
+        self,
+        query: str,
+        *,
+        bindings: Bindings | None = None,
+        graphs: Sequence[str] | None = None,
+        native: bool = False,
+    ) -> list[Row]:
+        """Run a SELECT; ``bindings`` are bound to the query's ``$name`` parameters as terms.
+
+        Rows map variable names to rdflib terms (``None`` when unbound). ``native=True`` returns
+        pyoxigraph terms instead, which skips the conversion: building rdflib literals costs
+        about 4 µs each, more than the query itself for large answers.
+        """
+
+    @abstractmethod
+    def ask(
+        self, query: str, *, bindings: Bindings | None = None, graphs: Sequence[str] | None = None
+    ) -> bool:
+        """Run an ASK."""
+
+    @abstractmethod
+    def construct(
+        self, query: str, *, bindings: Bindings | None = None, graphs: Sequence[str] | None = None
+    ) -> Graph:
+        """Run a CONSTRUCT (or DESCRIBE) and return the result as an ``rdflib.Graph``."""
+
+    @abstractmethod
+    def to_rdflib(self, graph: str) -> Graph:
+        """A copy of one named graph as an ``rdflib.Graph`` (for callers that want rdflib)."""
+
+    def has_graph(self, graph: str) -> bool:
+        return graph in self.graphs()
+
+    # -- the checks every replace_graph makes before it writes ----------------------------
+    @staticmethod
+    def _refuse_staging_name(graph: str) -> None:
+        if graph.startswith(STAGING_BASE):
+            raise StoreError(f"{graph} is a staging graph name; choose another graph IRI")
+
+    def _refuse_existing(self, graph: str, where: str = "") -> None:
+        """``where`` (e.g. " on <url>") says which store holds the graph."""
+        if self.has_graph(graph):
+            raise GraphExistsError(
+                f"graph {graph} already exists{where}; delete it first or load with replacement"
+            )
+
+    @staticmethod
+    def _source_name(source: RdfSource, source_name: str | None) -> str:
+        """What error messages call the data: the given name, the file, or ``<data>``."""
+        return source_name or (str(source) if isinstance(source, Path) else "<data>")
+
+    def close(self) -> None:  # noqa: B027 - most backends have nothing to release
+        """Release the store (flushes an on-disk store)."""
+
+    def __enter__(self) -> TripleStore:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

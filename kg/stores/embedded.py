@@ -1,0 +1,271 @@
+"""The embedded store: Oxigraph through pyoxigraph, in memory or on disk (RocksDB).
+
+Loads use ``Store.bulk_load`` (the fast, non-transactional path) and are made atomic around it:
+
+- a **new** graph is loaded in place under a *loading marker*, a triple in the store's default
+  graph (which queries never read). Queries skip a graph while its marker exists, and opening
+  the store drops any graph whose marker survived a crash. The marker is removed last, in one
+  transaction, so the graph appears whole or not at all;
+- an **existing** graph is replaced through a staging graph and one SPARQL ``MOVE``, a single
+  transaction: readers see the old graph until the new one is complete. This costs a copy, so
+  replacing is slower than a first load (see ``bench/store_bench.py``).
+"""
+
+from __future__ import annotations
+
+import io
+import uuid
+from collections.abc import Iterable, Iterator, Sequence
+from pathlib import Path
+
+import pyoxigraph as ox
+from rdflib import Graph
+
+from kg.base.vocab import STAGING_BASE
+from kg.rdf.sparql_params import bind_parameters
+from kg.rdf.terms import nt_iri, to_rdflib
+from kg.stores.base import (
+    Bindings,
+    QuerySyntaxError,
+    RdfFormat,
+    RdfSource,
+    RdfSyntaxError,
+    Row,
+    StoreError,
+    TripleStore,
+)
+
+#: Marks a graph as being loaded (subject = the graph). Lives in the store's default graph.
+_LOADING = ox.NamedNode("https://w3id.org/scenekg/control#loadInProgress")
+
+_OX_FORMAT = {
+    RdfFormat.N_TRIPLES: ox.RdfFormat.N_TRIPLES,
+    RdfFormat.TURTLE: ox.RdfFormat.TURTLE,
+    RdfFormat.RDF_XML: ox.RdfFormat.RDF_XML,
+}
+
+
+class _ChunkReader(io.RawIOBase):
+    """A read-only binary file over an iterator of byte chunks (for streaming loads)."""
+
+    def __init__(self, chunks: Iterable[bytes]) -> None:
+        self._chunks: Iterator[bytes] = iter(chunks)
+        self._pending = memoryview(b"")
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buffer) -> int:  # type: ignore[override]
+        while not self._pending:
+            try:
+                self._pending = memoryview(next(self._chunks))
+            except StopIteration:
+                return 0
+        n = min(len(buffer), len(self._pending))
+        buffer[:n] = self._pending[:n]
+        # A view, not a copy: slicing bytes here would make streaming quadratic.
+        self._pending = self._pending[n:]
+        return n
+
+
+class OxigraphStore(TripleStore):
+    """Oxigraph store; ``path=None`` keeps everything in memory.
+
+    Opening an on-disk store drops staging graphs left behind by an interrupted load.
+    """
+
+    def __init__(self, path: Path | None = None) -> None:
+        self.path = path
+        try:
+            self._store = ox.Store(str(path)) if path is not None else ox.Store()
+        except OSError as exc:
+            raise StoreError(
+                f"cannot open the store in {path}: {exc}. If another scenekg process uses it, "
+                "wait for it to finish or use another --store directory"
+            ) from None
+        for graph in self._staging_graphs():
+            self._store.remove_graph(graph)
+        for graph in self._loading_graphs():
+            self._store.remove_graph(graph)
+        for marker in list(self._store.quads_for_pattern(None, _LOADING, None, ox.DefaultGraph())):
+            self._store.remove(marker)
+
+    # -- helpers -------------------------------------------------------------------------
+    def _staging_graphs(self) -> list[ox.NamedNode]:
+        return [
+            g
+            for g in self._store.named_graphs()
+            if isinstance(g, ox.NamedNode) and g.value.startswith(STAGING_BASE)
+        ]
+
+    def _loading_graphs(self) -> set[ox.NamedNode]:
+        markers = self._store.quads_for_pattern(None, _LOADING, None, ox.DefaultGraph())
+        return {q.subject for q in markers if isinstance(q.subject, ox.NamedNode)}
+
+    def _live_graph_nodes(self) -> list[ox.NamedNode]:
+        loading = self._loading_graphs()
+        return [
+            g
+            for g in self._store.named_graphs()
+            if isinstance(g, ox.NamedNode)
+            and not g.value.startswith(STAGING_BASE)
+            and g not in loading
+        ]
+
+    def _dataset(self, graphs: Sequence[str] | None) -> dict[str, object]:
+        if graphs is None:
+            nodes = self._live_graph_nodes()
+        else:
+            for g in graphs:
+                nt_iri(g)
+            nodes = [ox.NamedNode(g) for g in graphs]
+        return {"default_graph": nodes or [ox.DefaultGraph()], "named_graphs": nodes}
+
+    def _run(self, query: str, bindings: Bindings | None, graphs: Sequence[str] | None):
+        text = bind_parameters(query, bindings or {})
+        try:
+            return self._store.query(text, **self._dataset(graphs))
+        except SyntaxError as exc:
+            raise QuerySyntaxError(f"SPARQL syntax error: {exc}") from None
+        except (OSError, RuntimeError) as exc:
+            raise StoreError(f"query failed: {exc}") from None
+
+    # -- writing -------------------------------------------------------------------------
+    def replace_graph(
+        self,
+        graph: str,
+        source: RdfSource,
+        *,
+        format: RdfFormat = RdfFormat.N_TRIPLES,
+        refuse_existing: bool = False,
+        source_name: str | None = None,
+    ) -> int:
+        target = nt_iri(graph)
+        self._refuse_staging_name(graph)
+        if refuse_existing:
+            self._refuse_existing(graph)
+        name = self._source_name(source, source_name)
+        node = ox.NamedNode(graph)
+        if node in set(self._store.named_graphs()):
+            return self._replace_existing(node, target, source, format, name)
+        marker = ox.Quad(node, _LOADING, ox.Literal(uuid.uuid4().hex), ox.DefaultGraph())
+        self._store.add(marker)
+        before = len(self._store)
+        try:
+            self._bulk_load(source, format, node, name)
+            # The graph is new, so it holds exactly the quads added; len() is cheap, a
+            # per-graph COUNT is not.
+            count = len(self._store) - before
+            self._store.add_graph(node)  # an empty load still creates the graph
+        except BaseException:
+            self._store.remove_graph(node)
+            raise
+        finally:
+            self._store.remove(marker)
+        return count
+
+    def _replace_existing(
+        self, node: ox.NamedNode, target: str, source: RdfSource, format: RdfFormat, name: str
+    ) -> int:
+        staging = ox.NamedNode(f"{STAGING_BASE}{uuid.uuid4().hex}")
+        try:
+            self._bulk_load(source, format, staging, name)
+            count = self._count(staging)
+            if count:
+                self._store.update(f"MOVE SILENT GRAPH <{staging.value}> TO {target}")
+            else:
+                self._store.update(f"CLEAR SILENT GRAPH {target}")
+        finally:
+            if staging in set(self._store.named_graphs()):
+                self._store.remove_graph(staging)
+        return count
+
+    def _bulk_load(
+        self, source: RdfSource, format: RdfFormat, graph: ox.NamedNode, name: str
+    ) -> None:
+        kwargs: dict[str, object] = {"format": _OX_FORMAT[format], "to_graph": graph}
+        try:
+            if isinstance(source, Path):
+                self._store.bulk_load(path=str(source), **kwargs)
+            elif isinstance(source, bytes | str):
+                self._store.bulk_load(input=source, **kwargs)
+            else:
+                self._store.bulk_load(input=_ChunkReader(source), **kwargs)
+        except SyntaxError as exc:
+            raise RdfSyntaxError(f"{name}: {exc}; nothing was loaded") from None
+        except OSError as exc:
+            raise StoreError(f"{name}: cannot load: {exc}; nothing was loaded") from None
+
+    def _count(self, graph: ox.NamedNode) -> int:
+        rows = self._store.query(
+            f"SELECT (COUNT(*) AS ?n) WHERE {{ GRAPH <{graph.value}> {{ ?s ?p ?o }} }}"
+        )
+        return int(next(iter(rows))["n"].value)
+
+    def drop_graph(self, graph: str) -> None:
+        self._store.update(f"DROP SILENT GRAPH {nt_iri(graph)}")
+
+    def update(self, update: str, *, bindings: Bindings | None = None) -> None:
+        text = bind_parameters(update, bindings or {})
+        try:
+            self._store.update(text)
+        except SyntaxError as exc:
+            raise QuerySyntaxError(f"SPARQL update syntax error: {exc}") from None
+        except (OSError, RuntimeError) as exc:
+            raise StoreError(f"update failed: {exc}") from None
+
+    # -- reading -------------------------------------------------------------------------
+    def graphs(self) -> list[str]:
+        return sorted(g.value for g in self._live_graph_nodes())
+
+    def triple_count(self, graph: str | None = None) -> int:
+        if graph is not None:
+            nt_iri(graph)
+            return self._count(ox.NamedNode(graph))
+        return sum(self._count(g) for g in self._live_graph_nodes())
+
+    def select(
+        self,
+        query: str,
+        *,
+        bindings: Bindings | None = None,
+        graphs: Sequence[str] | None = None,
+        native: bool = False,
+    ) -> list[Row]:
+        result = self._run(query, bindings, graphs)
+        if not isinstance(result, ox.QuerySolutions):
+            raise StoreError("select() needs a SELECT query; use ask() or construct()")
+        names = [v.value for v in result.variables]
+        # Iterating a solution is faster than looking each variable up by name.
+        if native:
+            return [dict(zip(names, solution, strict=True)) for solution in result]
+        return [dict(zip(names, map(to_rdflib, solution), strict=True)) for solution in result]
+
+    def ask(
+        self, query: str, *, bindings: Bindings | None = None, graphs: Sequence[str] | None = None
+    ) -> bool:
+        result = self._run(query, bindings, graphs)
+        if not isinstance(result, ox.QueryBoolean):
+            raise StoreError("ask() needs an ASK query")
+        return bool(result)
+
+    def construct(
+        self, query: str, *, bindings: Bindings | None = None, graphs: Sequence[str] | None = None
+    ) -> Graph:
+        result = self._run(query, bindings, graphs)
+        if not isinstance(result, ox.QueryTriples):
+            raise StoreError("construct() needs a CONSTRUCT or DESCRIBE query")
+        data = result.serialize(format=ox.RdfFormat.N_TRIPLES)
+        return Graph().parse(data=data, format="nt")
+
+    def to_rdflib(self, graph: str) -> Graph:
+        nt_iri(graph)
+        data = self._store.dump(format=ox.RdfFormat.N_TRIPLES, from_graph=ox.NamedNode(graph))
+        return Graph().parse(data=data, format="nt")
+
+    def close(self) -> None:
+        """Flush and release the store; an on-disk store's lock is freed for other processes."""
+        if self.path is not None and self._store is not None:
+            self._store.flush()
+            # pyoxigraph has no close(): RocksDB's lock goes when the last reference does.
+            self._store = None

@@ -1,0 +1,438 @@
+"""Seeded synthetic Kinect v2 skeleton recordings with ground truth.
+
+Camera frame as the Kinect reports it: metres, x to the side, y up, z away from the sensor. The
+floor is at ``y = FLOOR_Y_M``; a table (top at ``TABLE_TOP_Y_M``) stands ``TABLE_Z_M`` in front
+of the sensor. Persons stand at the table; their body is a fixed standing template (rotated to
+face the table) and their right arm follows a scripted hand trajectory through a two-link
+inverse kinematics (upper arm :data:`UPPER_ARM_M`, forearm :data:`FOREARM_M`); hand tip and
+thumb follow the forearm direction. Objects (boxes with a colour name and RGB, so that a point
+cloud renderer can draw them) stay on the table unless held: while held, an object moves with
+the hand that grips it from above.
+
+:func:`make_skeleton_scene` — the scripted scene: person 1 reaches for the bread, picks it up,
+puts it down elsewhere; picks up the cup and passes it over to person 2, who puts it down;
+person 2 leaves the view and comes back (same body ID), then picks up the knife and puts it
+down. Ground truth: per-frame object boxes and the scripted interaction intervals.
+
+:func:`make_long_recording` — many persons (default 6) for a long time (default 10 minutes),
+each repeating reach / pick up / put down cycles with its own object; one person leaves and
+re-enters. Every object rests with its footprint inside the table top (``TABLE_EDGE_MARGIN_M``
+from the edge). Vectorised over frames (keyframe interpolation), for the parsing benchmark.
+
+Sensor model (seeded): white Gaussian jitter of every joint (:class:`SensorNoise`), runs of
+*untracked* hand joints (state 0, position meaningless), isolated *inferred* joints (state 1,
+larger error). Raw sensor positions are kept in ``sensor`` (what a writer puts in a file);
+:meth:`SyntheticSkeletons.recording` gives the masked recording, as a reader would.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from kg.synthetic.kitchen import keyframe_track
+from perception.body_model import N_JOINTS_V2, body_model
+from perception.skeleton_recording import (
+    ReadReport,
+    SkeletonRecording,
+    mask_recording,
+)
+
+FRAME_RATE_HZ = 30.0
+FLOOR_Y_M = -1.0
+TABLE_TOP_Y_M = -0.10  # a 0.90 m kitchen counter
+TABLE_Z_M = 2.6
+TABLE_HALF_M = (0.6, 0.0125, 0.4)  # x, y (top board), z
+#: An object at rest stands with its whole footprint at least this far inside the table's edge.
+TABLE_EDGE_MARGIN_M = 0.03
+UPPER_ARM_M = 0.28
+FOREARM_M = 0.26
+HAND_M = 0.08  # wrist to hand centre
+HAND_TIP_M = 0.08  # hand centre to finger tip
+GRIP_GAP_M = 0.02  # hand centre above the top of a held object
+_LET_GO = np.array([0.0, 0.03, 0.0])  # the hand steps up 3 cm when it releases an object
+#: NTU-like 64-bit body IDs; consecutive persons differ by 4 (as in NTU sample A058).
+BODY_ID_BASE = 72057594037930000
+
+# Standing template, relative to SpineBase, in the person's frame (right, up, forward), metres.
+_TEMPLATE = {
+    "SpineBase": (0.0, 0.0, 0.0), "SpineMid": (0.0, 0.30, 0.0), "Neck": (0.0, 0.58, 0.0),
+    "Head": (0.0, 0.72, 0.02), "SpineShoulder": (0.0, 0.52, 0.0),
+    "ShoulderLeft": (-0.18, 0.50, 0.0), "ElbowLeft": (-0.21, 0.22, 0.02),
+    "WristLeft": (-0.22, -0.02, 0.06), "HandLeft": (-0.22, -0.10, 0.07),
+    "HandTipLeft": (-0.22, -0.18, 0.08), "ThumbLeft": (-0.18, -0.09, 0.10),
+    "ShoulderRight": (0.18, 0.50, 0.0), "ElbowRight": (0.21, 0.22, 0.02),
+    "WristRight": (0.22, -0.02, 0.06), "HandRight": (0.22, -0.10, 0.07),
+    "HandTipRight": (0.22, -0.18, 0.08), "ThumbRight": (0.18, -0.09, 0.10),
+    "HipLeft": (-0.09, -0.02, 0.0), "KneeLeft": (-0.10, -0.47, 0.03),
+    "AnkleLeft": (-0.10, -0.88, 0.0), "FootLeft": (-0.10, -0.93, 0.10),
+    "HipRight": (0.09, -0.02, 0.0), "KneeRight": (0.10, -0.47, 0.03),
+    "AnkleRight": (0.10, -0.88, 0.0), "FootRight": (0.10, -0.93, 0.10),
+}  # fmt: skip
+_HIP_HEIGHT_M = 0.95
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """Sensor model. ``jitter_m``: std. dev. (m) of the white noise on every joint;
+    ``inferred_rate``: probability per frame and hand-area joint of an isolated inferred sample,
+    whose error has std. dev. ``inferred_error_m``; ``dropout_rate``: probability per frame and
+    person that a run of untracked right-hand joints (hand, tip, thumb) starts, of
+    ``dropout_frames`` (min, max) frames."""
+
+    jitter_m: float = 0.006
+    inferred_rate: float = 0.01
+    inferred_error_m: float = 0.04
+    dropout_rate: float = 0.004
+    dropout_frames: tuple[int, int] = (3, 10)
+
+
+@dataclass(frozen=True)
+class SyntheticObject:
+    """A tabletop object: ``kind`` (bread, cup, knife …), colour name and RGB in [0, 1] for a
+    renderer, box half-extents (m, camera axes)."""
+
+    name: str
+    kind: str
+    colour_name: str
+    rgb: tuple[float, float, float]
+    half_size: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class ScriptedInteraction:
+    """Ground truth: ``type`` (``reach``, ``pick_up``, ``put_down``, ``pass_over``) of a person
+    (index into the person columns) with an object, over frames ``[begin, end)``;
+    ``recipient`` for pass_over."""
+
+    type: str
+    person: int
+    object: str
+    begin: int
+    end: int
+    recipient: int | None = None
+
+
+@dataclass(frozen=True)
+class SyntheticSkeletons:
+    """A synthetic recording with ground truth.
+
+    ``sensor``: the recording as the sensor reports it (raw positions also for untracked and
+    inferred joints, as written to files); ``truth_joints``: noise-free joints
+    (n_frames, n_persons, 25, 3); ``objects``; ``object_centres`` (n_frames, n_objects, 3) and
+    ``object_half_sizes`` (n_objects, 3), camera frame; ``interactions``; ``table``: (centre,
+    half size) of the table top board.
+    """
+
+    sensor: SkeletonRecording
+    truth_joints: np.ndarray
+    objects: tuple[SyntheticObject, ...]
+    object_centres: np.ndarray
+    object_half_sizes: np.ndarray
+    interactions: tuple[ScriptedInteraction, ...]
+    table: tuple[tuple[float, float, float], tuple[float, float, float]] = (
+        (0.0, TABLE_TOP_Y_M - TABLE_HALF_M[1], TABLE_Z_M),
+        TABLE_HALF_M,
+    )
+    leave_frames: dict[int, tuple[int, int]] = field(default_factory=dict)
+
+    def recording(self, *, accept_inferred: bool = False) -> SkeletonRecording:
+        """The masked recording, as a reader returns it."""
+        return mask_recording(self.sensor, accept_inferred=accept_inferred)
+
+    def write_ntu(self, path: str | Path) -> Path:
+        """Write the sensor recording as an NTU ``.skeleton`` file."""
+        from perception.readers.ntu_skeleton import write_ntu_skeleton
+
+        return write_ntu_skeleton(path, self.sensor)
+
+
+def _frame_axes(facing: np.ndarray) -> np.ndarray:
+    """(3, 3) rows: the person's right, up, forward in camera coordinates."""
+    f = np.array([facing[0], 0.0, facing[2]], dtype=np.float64)
+    f /= np.linalg.norm(f)
+    up = np.array([0.0, 1.0, 0.0])
+    right = np.cross(up, f)
+    return np.stack([right, up, f])
+
+
+def _body(position_xz: tuple[float, float], facing: np.ndarray, n: int) -> np.ndarray:
+    """(n, 25, 3) standing template at floor position ``(x, z)`` facing ``facing``."""
+    names = body_model().joint_names
+    local = np.array([_TEMPLATE[name] for name in names])
+    base = np.array([position_xz[0], FLOOR_Y_M + _HIP_HEIGHT_M, position_xz[1]])
+    world = base + local @ _frame_axes(facing)
+    return np.broadcast_to(world, (n, N_JOINTS_V2, 3)).copy()
+
+
+def _arm(joints: np.ndarray, hand: np.ndarray, facing: np.ndarray, side: str = "Right") -> None:
+    """Place the arm joints of ``side`` so that the hand centre is at ``hand`` (n, 3), or as
+    near as the arm reaches: two-link inverse kinematics shoulder → elbow → wrist, elbow bent
+    down and outwards."""
+    m = body_model()
+    s = joints[:, m.joint_index(f"Shoulder{side}")]
+    to_hand = hand - s
+    reach = np.linalg.norm(to_hand, axis=1, keepdims=True)
+    u = to_hand / np.maximum(reach, 1e-9)
+    # A target out of reach: the arm stretches towards it (the hand stops at full reach).
+    hand = s + u * np.minimum(reach, UPPER_ARM_M + FOREARM_M + HAND_M - 1e-3)
+    wrist = hand - HAND_M * u
+    d_vec = wrist - s
+    d = np.clip(np.linalg.norm(d_vec, axis=1, keepdims=True), 0.05, UPPER_ARM_M + FOREARM_M - 1e-3)
+    dir_sw = d_vec / np.maximum(np.linalg.norm(d_vec, axis=1, keepdims=True), 1e-9)
+    a = (UPPER_ARM_M**2 - FOREARM_M**2 + d**2) / (2 * d)
+    h = np.sqrt(np.maximum(UPPER_ARM_M**2 - a**2, 0.0))
+    axes = _frame_axes(facing)
+    out = axes[0] if side == "Right" else -axes[0]
+    bend = np.array([0.0, -1.0, 0.0]) + 0.5 * out
+    nvec = bend - np.sum(bend * dir_sw, axis=1, keepdims=True) * dir_sw
+    nvec /= np.maximum(np.linalg.norm(nvec, axis=1, keepdims=True), 1e-9)
+    elbow = s + a * dir_sw + h * nvec
+    joints[:, m.joint_index(f"Elbow{side}")] = elbow
+    joints[:, m.joint_index(f"Wrist{side}")] = wrist
+    joints[:, m.joint_index(f"Hand{side}")] = hand
+    joints[:, m.joint_index(f"HandTip{side}")] = hand + HAND_TIP_M * u
+    thumb_dir = np.cross(u, np.array([0.0, 1.0, 0.0]))
+    thumb_dir /= np.maximum(np.linalg.norm(thumb_dir, axis=1, keepdims=True), 1e-9)
+    joints[:, m.joint_index(f"Thumb{side}")] = hand + 0.03 * u + 0.03 * thumb_dir
+
+
+def _sensor(
+    truth: np.ndarray, present: np.ndarray, noise: SensorNoise, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Raw sensor joints and tracking states for noise-free ``truth`` (vectorised)."""
+    m = body_model()
+    n, p = truth.shape[:2]
+    raw = truth + rng.normal(0.0, noise.jitter_m, truth.shape)
+    state = np.full((n, p, N_JOINTS_V2), 2, dtype=np.int8)
+    hand_area = [
+        m.joint_index(f"{kind}{side}")
+        for side in ("Left", "Right")
+        for kind in ("Wrist", "Hand", "HandTip", "Thumb")
+    ]
+    inferred = np.zeros((n, p, N_JOINTS_V2), dtype=bool)
+    inferred[:, :, hand_area] = rng.random((n, p, len(hand_area))) < noise.inferred_rate
+    raw[inferred] += rng.normal(0.0, noise.inferred_error_m, (int(inferred.sum()), 3))
+    state[inferred] = 1
+    lo, hi = noise.dropout_frames
+    starts = rng.random((n, p)) < noise.dropout_rate
+    lengths = rng.integers(lo, hi + 1, (n, p))
+    # A run covers frame f when a start s <= f has s + length > f: spread by a running max.
+    end = np.where(starts, np.arange(n)[:, None] + lengths, 0)
+    covered = np.maximum.accumulate(end, axis=0) > np.arange(n)[:, None]
+    drop = [m.joint_index(j) for j in ("HandRight", "HandTipRight", "ThumbRight")]
+    sel = covered[:, :, None] & np.isin(np.arange(N_JOINTS_V2), drop)[None, None, :]
+    state[sel] = 0
+    raw[sel] += rng.normal(0.0, 0.15, (int(sel.sum()), 3))  # meaningless, as the SDK's guesses
+    state[~present] = 0
+    raw[~present] = np.nan
+    return raw, state
+
+
+def _recording(source, raw, state, present, body_ids, notes) -> SkeletonRecording:
+    n = raw.shape[0]
+    return SkeletonRecording(
+        source=source,
+        times=np.arange(n) / FRAME_RATE_HZ,
+        frame_rate=FRAME_RATE_HZ,
+        person_ids=tuple(str(b) for b in body_ids),
+        joints=raw,
+        state=state,
+        orientations=np.full(raw.shape[:3] + (4,), np.nan),
+        present=present,
+        report=ReadReport(source=source, frames_read=n, notes=tuple(notes)),
+        frame_numbers=np.arange(n, dtype=np.int64),
+    )
+
+
+_OBJECTS = (
+    SyntheticObject("bread_1", "bread", "tan", (0.82, 0.65, 0.40), (0.06, 0.015, 0.05)),
+    SyntheticObject("cup_1", "cup", "white", (0.95, 0.95, 0.95), (0.04, 0.05, 0.04)),
+    SyntheticObject("knife_1", "knife", "grey", (0.55, 0.55, 0.58), (0.10, 0.008, 0.015)),
+)
+
+
+def _on_table(obj: SyntheticObject, x: float, z: float) -> np.ndarray:
+    return np.array([x, TABLE_TOP_Y_M + obj.half_size[1], z])
+
+
+def _check_on_top(obj: SyntheticObject, *places: np.ndarray) -> None:
+    """Every resting place of ``obj`` keeps its footprint ``TABLE_EDGE_MARGIN_M`` inside the
+    top (an object over the edge would fall, and segmentation rightly ignores it)."""
+    for p in places:
+        off = np.abs([p[0], p[2] - TABLE_Z_M]) + np.array(obj.half_size)[[0, 2]]
+        if (off > np.array(TABLE_HALF_M)[[0, 2]] - TABLE_EDGE_MARGIN_M).any():
+            raise ValueError(f"{obj.name} at x={p[0]:.3f}, z={p[2]:.3f} m is not on the table")
+
+
+#: Half axes (x, z) of the ellipse the long recording's objects stand on, and how far behind
+#: its object each person stands (m): within the top and within reach of the arm.
+_LONG_RING_M = np.array([0.42, 0.25])
+_LONG_REACH_M = 0.28
+
+
+def _grip(obj: SyntheticObject) -> np.ndarray:
+    """Hand centre minus object centre while holding it (from above)."""
+    return np.array([0.0, obj.half_size[1] + GRIP_GAP_M, 0.0])
+
+
+def make_skeleton_scene(
+    seed: int = 11, noise: SensorNoise | None = None, source: str = "synthetic:skeleton-scene"
+) -> SyntheticSkeletons:
+    """The scripted two-person table scene (600 frames, 20 s; module docstring).
+
+    Script (frames, half-open): person 1 reaches for the bread [30, 60), picks it up [60, 80),
+    puts it down 15 cm further [80, 126); reaches for the cup [170, 200), picks it up
+    [200, 215), passes it over to person 2 [200, 281) (person 2 reaches [240, 262), person 1
+    lets go at 280), person 2 puts it down [281, 321); person 2 is out of view [380, 440) and
+    comes back under the same body ID, reaches for the knife [470, 500), picks it up
+    [500, 515), puts it down [515, 556).
+    """
+    noise = noise or SensorNoise()
+    rng = np.random.default_rng(seed)
+    n = 600
+    bread, cup, knife = _OBJECTS
+    p_pos = ((-0.55, TABLE_Z_M), (0.55, TABLE_Z_M))
+    facing = (np.array([1.0, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0]))
+    truth = np.stack([_body(p_pos[i], facing[i], n) for i in range(2)], axis=1)
+    m = body_model()
+    rest = [truth[0, i, m.joint_index("HandRight")].copy() for i in range(2)]
+
+    b0, b1 = _on_table(bread, -0.35, TABLE_Z_M - 0.10), _on_table(bread, -0.35, TABLE_Z_M + 0.05)
+    c0, c_hand = _on_table(cup, -0.30, TABLE_Z_M - 0.25), np.array([0.0, 0.0, TABLE_Z_M])
+    c_hand[1] = TABLE_TOP_Y_M + 0.25
+    c1 = _on_table(cup, 0.30, TABLE_Z_M + 0.05)
+    k0, k1 = _on_table(knife, 0.30, TABLE_Z_M + 0.15), _on_table(knife, 0.40, TABLE_Z_M - 0.05)
+    for obj, places in ((bread, (b0, b1)), (cup, (c0, c1)), (knife, (k0, k1))):
+        _check_on_top(obj, *places)
+    up = np.array([0.0, 0.15, 0.0])
+    bread_c = keyframe_track(n, [(0, b0), (60, b0), (80, b0 + up), (118, b1 + up), (126, b1)])
+    cup_c = keyframe_track(
+        n, [(0, c0), (200, c0), (215, c0 + up), (240, c_hand), (281, c_hand), (313, c1 + up),
+            (321, c1)],
+    )  # fmt: skip
+    knife_c = keyframe_track(n, [(0, k0), (500, k0), (515, k0 + up), (548, k1 + up), (556, k1)])
+    gb, gc, gk = _grip(bread), _grip(cup), _grip(knife)
+    side_c1, side_c2 = np.array([-0.06, 0.0, 0.0]), np.array([0.06, 0.0, 0.0])
+    hand1 = keyframe_track(
+        n, [(0, rest[0]), (30, rest[0]), (60, b0 + gb), (126, b1 + gb), (127, b1 + gb + _LET_GO),
+            (160, rest[0]), (170, rest[0]), (200, c0 + gc), (281, c_hand + gc + side_c1),
+            (282, c_hand + gc + side_c1 + [-0.03, 0, 0]), (320, rest[0])],
+    )  # fmt: skip
+    hand1[60:127] = bread_c[60:127] + gb
+    hand1[200:241] = cup_c[200:241] + gc + np.linspace(0, 1, 41)[:, None] * side_c1
+    hand1[241:281] = cup_c[241:281] + gc + side_c1
+    hand2 = keyframe_track(
+        n, [(0, rest[1]), (240, rest[1]), (262, c_hand + gc + side_c2), (321, c1 + gc),
+            (322, c1 + gc + [0, 0.03, 0]), (350, rest[1]), (470, rest[1]), (500, k0 + gk),
+            (556, k1 + gk), (557, k1 + gk + [0, 0.03, 0]), (590, rest[1])],
+    )  # fmt: skip
+    hand2[262:281] = cup_c[262:281] + gc + side_c2
+    hand2[281:322] = cup_c[281:322] + gc + np.linspace(1, 0, 41)[:, None] * side_c2
+    hand2[500:557] = knife_c[500:557] + gk
+    for i, hand in enumerate((hand1, hand2)):
+        joints = truth[:, i]
+        _arm(joints, hand, facing[i])
+    present = np.ones((n, 2), dtype=bool)
+    present[380:440, 1] = False
+    raw, state = _sensor(truth, present, noise, rng)
+    body_ids = (BODY_ID_BASE + 4, BODY_ID_BASE)
+    rec = _recording(source, raw, state, present, body_ids, ["synthetic, seeded"])
+    inter = (
+        ScriptedInteraction("reach", 0, "bread_1", 30, 60),
+        ScriptedInteraction("pick_up", 0, "bread_1", 60, 80),
+        ScriptedInteraction("put_down", 0, "bread_1", 80, 127),
+        ScriptedInteraction("reach", 0, "cup_1", 170, 200),
+        ScriptedInteraction("pick_up", 0, "cup_1", 200, 215),
+        ScriptedInteraction("pass_over", 0, "cup_1", 200, 282, recipient=1),
+        ScriptedInteraction("reach", 1, "cup_1", 240, 262),
+        ScriptedInteraction("put_down", 1, "cup_1", 281, 322),
+        ScriptedInteraction("reach", 1, "knife_1", 470, 500),
+        ScriptedInteraction("pick_up", 1, "knife_1", 500, 515),
+        ScriptedInteraction("put_down", 1, "knife_1", 515, 557),
+    )
+    return SyntheticSkeletons(
+        sensor=rec,
+        truth_joints=truth,
+        objects=_OBJECTS,
+        object_centres=np.stack([bread_c, cup_c, knife_c], axis=1),
+        object_half_sizes=np.array([o.half_size for o in _OBJECTS]),
+        interactions=inter,
+        leave_frames={1: (380, 440)},
+    )
+
+
+def make_long_recording(
+    duration_s: float = 600.0,
+    n_persons: int = 6,
+    seed: int = 3,
+    noise: SensorNoise | None = None,
+    cycle_s: float = 6.0,
+) -> SyntheticSkeletons:
+    """``n_persons`` persons around the table for ``duration_s`` seconds at 30 Hz, each
+    repeating, every ``cycle_s`` seconds (phase-shifted), reach → pick up → put down of its own
+    object between two places, 15 cm apart. The last person is out of view for 3 s in the middle
+    of the recording and comes back under the same body ID. Ground truth: every cycle's reach,
+    pick_up and put_down intervals."""
+    noise = noise or SensorNoise()
+    rng = np.random.default_rng(seed)
+    n = round(duration_s * FRAME_RATE_HZ)
+    cyc = round(cycle_s * FRAME_RATE_HZ)
+    angles = np.linspace(0.0, 2 * np.pi, n_persons, endpoint=False)
+    truth = np.empty((n, n_persons, N_JOINTS_V2, 3))
+    objects, centres, inter = [], [], []
+    hand_idx = body_model().joint_index("HandRight")
+    for i, a in enumerate(angles):
+        radial = np.array([np.cos(a), np.sin(a)])
+        # objects on an ellipse inside the (longer than deep) top, each person _LONG_REACH_M
+        # behind its object, so that every place is on the table and within arm's reach
+        place = _LONG_RING_M * radial
+        pos = tuple(place + _LONG_REACH_M * radial + (0.0, TABLE_Z_M))
+        facing = np.array([-radial[0], 0.0, -radial[1]])
+        joints = _body(pos, facing, n)
+        kind = _OBJECTS[i % len(_OBJECTS)]
+        obj = SyntheticObject(f"{kind.kind}_{i + 1}", kind.kind, kind.colour_name, kind.rgb,
+                              kind.half_size)  # fmt: skip
+        p0 = _on_table(obj, place[0], TABLE_Z_M + place[1])
+        p1 = p0 + np.array([-0.15 * np.sin(a), 0.0, 0.15 * np.cos(a)])
+        _check_on_top(obj, p0, p1)
+        rest = joints[0, hand_idx]
+        grip, lift = _grip(obj), np.array([0.0, 0.12, 0.0])
+        hand_keys, obj_keys = [(0, rest)], [(0, p0)]
+        shift = int(i * cyc / n_persons)
+        if shift == 0:
+            hand_keys = []
+        for k, c0 in enumerate(range(shift, n - cyc, cyc)):
+            src, dst = (p0, p1) if k % 2 == 0 else (p1, p0)
+            g, l1, m1, d1, r1 = c0 + 30, c0 + 45, c0 + 80, c0 + 90, c0 + 120
+            hand_keys += [(c0, rest), (g, src + grip), (l1, src + grip + lift),
+                          (m1, dst + grip + lift), (d1, dst + grip), (d1 + 1, dst + grip + _LET_GO),
+                          (r1, rest)]  # fmt: skip
+            obj_keys += [(g, src), (l1, src + lift), (m1, dst + lift), (d1, dst)]
+            inter += [ScriptedInteraction("reach", i, obj.name, c0, g),
+                      ScriptedInteraction("pick_up", i, obj.name, g, l1),
+                      ScriptedInteraction("put_down", i, obj.name, l1, d1 + 1)]  # fmt: skip
+        _arm(joints, keyframe_track(n, hand_keys), facing)
+        truth[:, i] = joints
+        objects.append(obj)
+        centres.append(keyframe_track(n, obj_keys))
+    present = np.ones((n, n_persons), dtype=bool)
+    gap = (n // 2, n // 2 + int(3 * FRAME_RATE_HZ))
+    present[gap[0] : gap[1], n_persons - 1] = False
+    raw, state = _sensor(truth, present, noise, rng)
+    body_ids = tuple(BODY_ID_BASE + 4 * i for i in range(n_persons))
+    rec = _recording(
+        f"synthetic:long-{n_persons}p-{duration_s:g}s", raw, state, present, body_ids,
+        ["synthetic, seeded"],
+    )  # fmt: skip
+    return SyntheticSkeletons(
+        sensor=rec,
+        truth_joints=truth,
+        objects=tuple(objects),
+        object_centres=np.stack(centres, axis=1),
+        object_half_sizes=np.array([o.half_size for o in objects]),
+        interactions=tuple(inter),
+        leave_frames={n_persons - 1: gap},
+    )
