@@ -17,14 +17,8 @@ from kg.cli import main
 from kg.stores.base import GraphExistsError, RdfFormat, RdfSyntaxError, StoreError
 from kg.stores.embedded import OxigraphStore
 from kg.stores.factory import open_store
-from kg.stores.remote import (
-    PASSWORD_ENV,
-    USER_ENV,
-    RemoteConfig,
-    SparqlStore,
-    _ntriples_chunks,
-    load_config,
-)
+from kg.stores.remote import PASSWORD_ENV, USER_ENV, RemoteConfig, SparqlStore, load_config
+from kg.stores.remote.chunks import ntriples_chunks
 
 G = "https://w3id.org/scenekg/graph/test-remote-store"
 XSD = "http://www.w3.org/2001/XMLSchema#"
@@ -166,7 +160,7 @@ def test_credentials_in_the_url_are_refused():
 
 def test_chunker_keeps_every_line():
     data = _triples(1000) + b"_:x <http://ex.org/p> <http://ex.org/o> ."  # no final newline
-    chunks = list(_ntriples_chunks([data[:777], data[777:]], RdfFormat.N_TRIPLES, "d", 4096))
+    chunks = list(ntriples_chunks([data[:777], data[777:]], RdfFormat.N_TRIPLES, "d", 4096))
     assert sum(c.lines for c in chunks) == 1001
     assert chunks[-1].has_blank_nodes and chunks[-1].line_numbers == [1001]
     assert all(len(c.body) <= 4096 for c in chunks[:-1])

@@ -19,6 +19,8 @@ import pyoxigraph as ox
 from kg.base.vocab import STAGING_BASE, episode_graph
 from kg.stores.base import StoreError
 
+__all__ = ["EXPORT_CHUNK_BYTES", "LOADING_MARKER", "export", "local_graph_ntriples"]
+
 #: The embedded store's marker of a graph whose load has not finished (kg/stores/embedded.py).
 LOADING_MARKER = "https://w3id.org/scenekg/control#loadInProgress"
 #: Bytes per chunk handed to the remote store while streaming the local graph out.

@@ -1,7 +1,9 @@
 """The store interface every backend implements (``kg.stores.factory.open_store`` picks one).
 
 Callers see one interface whatever the backend: the embedded Oxigraph store (default, in memory
-or on disk) today, a remote SPARQL 1.1 endpoint later. Results come back as rdflib terms.
+or on disk, ``kg.stores.embedded``) or a remote SPARQL 1.1 endpoint (``kg.stores.remote``).
+Results come back as rdflib terms. What every backend shares lives here too: the naming of
+staging graphs, the check of graph IRIs, and the conversion of result rows.
 
 Graph model
 -----------
@@ -19,15 +21,37 @@ behaviour of loading into an existing graph; ``refuse_existing=True`` refuses in
 
 from __future__ import annotations
 
+import time
+import uuid
 from abc import ABC, abstractmethod
 from collections.abc import Iterable, Mapping, Sequence
 from enum import Enum
 from pathlib import Path
 
+import pyoxigraph as ox
 from rdflib import Graph
 from rdflib.term import Identifier
 
 from kg.base.vocab import STAGING_BASE
+from kg.rdf.terms import OxTerm, nt_iri, to_rdflib
+
+__all__ = [
+    "Bindings",
+    "GraphExistsError",
+    "QuerySyntaxError",
+    "RdfFormat",
+    "RdfSource",
+    "RdfSyntaxError",
+    "Row",
+    "StoreError",
+    "TripleStore",
+    "check_graph_names",
+    "is_staging_graph",
+    "new_staging_graph",
+    "solution_rows",
+    "staging_graph_age_s",
+    "wrong_query_form",
+]
 
 Row = dict[str, Identifier | None]
 Bindings = Mapping[str, object]
@@ -73,6 +97,83 @@ class RdfFormat(Enum):
             )
         return by_suffix[suffix]
 
+    @property
+    def oxigraph(self) -> ox.RdfFormat:
+        """The same serialisation as pyoxigraph names it."""
+        return _OXIGRAPH_FORMAT[self]
+
+
+_OXIGRAPH_FORMAT = {
+    RdfFormat.N_TRIPLES: ox.RdfFormat.N_TRIPLES,
+    RdfFormat.TURTLE: ox.RdfFormat.TURTLE,
+    RdfFormat.RDF_XML: ox.RdfFormat.RDF_XML,
+}
+
+
+# -- staging graphs: the one naming scheme of every backend ----------------------------------
+def new_staging_graph() -> str:
+    """A fresh staging graph IRI: ``STAGING_BASE`` + creation time (ns) + ``-`` + a uuid.
+
+    The time stamp lets any client tell a stale staging graph (left by a killed load) from an
+    upload still in progress elsewhere (``staging_graph_age_s``).
+    """
+    return f"{STAGING_BASE}{time.time_ns()}-{uuid.uuid4().hex}"
+
+
+def is_staging_graph(iri: str) -> bool:
+    """Whether ``iri`` names a staging graph (never listed, never part of a query's dataset)."""
+    return iri.startswith(STAGING_BASE)
+
+
+def staging_graph_age_s(iri: str, now_ns: int | None = None) -> float | None:
+    """Seconds since the staging graph ``iri`` was named, or ``None`` without a time stamp.
+
+    >>> staging_graph_age_s(STAGING_BASE + "1000000000-ab", now_ns=3_000_000_000)
+    2.0
+    >>> staging_graph_age_s(STAGING_BASE + "ab") is None
+    True
+    """
+    if not is_staging_graph(iri):
+        return None
+    stamp = iri[len(STAGING_BASE) :].split("-", 1)[0]
+    if not stamp.isdigit():
+        return None
+    return ((time.time_ns() if now_ns is None else now_ns) - int(stamp)) / 1e9
+
+
+# -- checks and conversions every backend makes ------------------------------------------------
+def check_graph_names(graphs: Iterable[str]) -> list[str]:
+    """The graph IRIs as a list, each checked (``ValueError`` for one that is no IRI)."""
+    graphs = list(graphs)
+    for g in graphs:
+        nt_iri(g)
+    return graphs
+
+
+def solution_rows(
+    names: Sequence[str], solutions: Iterable[Iterable[OxTerm | None]], *, native: bool = False
+) -> list[Row]:
+    """Result rows from pyoxigraph terms in ``names`` order: rdflib terms, or as they are.
+
+    >>> solution_rows(["s", "o"], [(ox.NamedNode("http://ex.org/a"), None)])
+    [{'s': rdflib.term.URIRef('http://ex.org/a'), 'o': None}]
+    """
+    # Zipping a solution is faster than looking each variable up by name.
+    if native:
+        return [dict(zip(names, solution, strict=True)) for solution in solutions]
+    return [dict(zip(names, map(to_rdflib, solution), strict=True)) for solution in solutions]
+
+
+def wrong_query_form(method: str) -> StoreError:
+    """The error of ``select``/``ask``/``construct`` given a query of another form."""
+    return StoreError(
+        {
+            "select": "select() needs a SELECT query; use ask() or construct()",
+            "ask": "ask() needs an ASK query",
+            "construct": "construct() needs a CONSTRUCT or DESCRIBE query",
+        }[method]
+    )
+
 
 class TripleStore(ABC):
     """A quad store holding the ontology graph and one named graph per episode."""
@@ -108,9 +209,16 @@ class TripleStore(ABC):
     def graphs(self) -> list[str]:
         """The live named graphs, sorted."""
 
-    @abstractmethod
     def triple_count(self, graph: str | None = None) -> int:
         """Number of triples in one graph, or in all live graphs."""
+        if graph is not None:
+            nt_iri(graph)
+            return self._count(graph)
+        return sum(self._count(g) for g in self.graphs())
+
+    @abstractmethod
+    def _count(self, graph: str) -> int:
+        """Number of triples in the named graph ``graph`` (any graph, staging ones included)."""
 
     @abstractmethod
     def select(
@@ -150,7 +258,7 @@ class TripleStore(ABC):
     # -- the checks every replace_graph makes before it writes ----------------------------
     @staticmethod
     def _refuse_staging_name(graph: str) -> None:
-        if graph.startswith(STAGING_BASE):
+        if is_staging_graph(graph):
             raise StoreError(f"{graph} is a staging graph name; choose another graph IRI")
 
     def _refuse_existing(self, graph: str, where: str = "") -> None:

@@ -21,9 +21,8 @@ from pathlib import Path
 import pyoxigraph as ox
 from rdflib import Graph
 
-from kg.base.vocab import STAGING_BASE
 from kg.rdf.sparql_params import bind_parameters
-from kg.rdf.terms import nt_iri, to_rdflib
+from kg.rdf.terms import nt_iri
 from kg.stores.base import (
     Bindings,
     QuerySyntaxError,
@@ -33,16 +32,17 @@ from kg.stores.base import (
     Row,
     StoreError,
     TripleStore,
+    check_graph_names,
+    is_staging_graph,
+    new_staging_graph,
+    solution_rows,
+    wrong_query_form,
 )
+
+__all__ = ["OxigraphStore"]
 
 #: Marks a graph as being loaded (subject = the graph). Lives in the store's default graph.
 _LOADING = ox.NamedNode("https://w3id.org/scenekg/control#loadInProgress")
-
-_OX_FORMAT = {
-    RdfFormat.N_TRIPLES: ox.RdfFormat.N_TRIPLES,
-    RdfFormat.TURTLE: ox.RdfFormat.TURTLE,
-    RdfFormat.RDF_XML: ox.RdfFormat.RDF_XML,
-}
 
 
 class _ChunkReader(io.RawIOBase):
@@ -72,6 +72,17 @@ class OxigraphStore(TripleStore):
     """Oxigraph store; ``path=None`` keeps everything in memory.
 
     Opening an on-disk store drops staging graphs left behind by an interrupted load.
+
+    >>> store = OxigraphStore()  # in memory
+    >>> g = "https://example.org/graph/demo"
+    >>> ex = "@prefix ex: <https://example.org/> . ex:cup ex:on ex:table . ex:plate ex:on ex:box ."
+    >>> store.replace_graph(g, ex, format=RdfFormat.TURTLE)
+    2
+    >>> store.graphs() == [g], store.triple_count(g)
+    (True, 2)
+    >>> rows = store.select("SELECT ?x WHERE { ?x <https://example.org/on> ?y } ORDER BY ?x")
+    >>> [str(row["x"]) for row in rows]
+    ['https://example.org/cup', 'https://example.org/plate']
     """
 
     def __init__(self, path: Path | None = None) -> None:
@@ -95,7 +106,7 @@ class OxigraphStore(TripleStore):
         return [
             g
             for g in self._store.named_graphs()
-            if isinstance(g, ox.NamedNode) and g.value.startswith(STAGING_BASE)
+            if isinstance(g, ox.NamedNode) and is_staging_graph(g.value)
         ]
 
     def _loading_graphs(self) -> set[ox.NamedNode]:
@@ -107,18 +118,14 @@ class OxigraphStore(TripleStore):
         return [
             g
             for g in self._store.named_graphs()
-            if isinstance(g, ox.NamedNode)
-            and not g.value.startswith(STAGING_BASE)
-            and g not in loading
+            if isinstance(g, ox.NamedNode) and not is_staging_graph(g.value) and g not in loading
         ]
 
     def _dataset(self, graphs: Sequence[str] | None) -> dict[str, object]:
         if graphs is None:
             nodes = self._live_graph_nodes()
         else:
-            for g in graphs:
-                nt_iri(g)
-            nodes = [ox.NamedNode(g) for g in graphs]
+            nodes = [ox.NamedNode(g) for g in check_graph_names(graphs)]
         return {"default_graph": nodes or [ox.DefaultGraph()], "named_graphs": nodes}
 
     def _run(self, query: str, bindings: Bindings | None, graphs: Sequence[str] | None):
@@ -167,10 +174,10 @@ class OxigraphStore(TripleStore):
     def _replace_existing(
         self, node: ox.NamedNode, target: str, source: RdfSource, format: RdfFormat, name: str
     ) -> int:
-        staging = ox.NamedNode(f"{STAGING_BASE}{uuid.uuid4().hex}")
+        staging = ox.NamedNode(new_staging_graph())
         try:
             self._bulk_load(source, format, staging, name)
-            count = self._count(staging)
+            count = self._count(staging.value)
             if count:
                 self._store.update(f"MOVE SILENT GRAPH <{staging.value}> TO {target}")
             else:
@@ -183,7 +190,7 @@ class OxigraphStore(TripleStore):
     def _bulk_load(
         self, source: RdfSource, format: RdfFormat, graph: ox.NamedNode, name: str
     ) -> None:
-        kwargs: dict[str, object] = {"format": _OX_FORMAT[format], "to_graph": graph}
+        kwargs: dict[str, object] = {"format": format.oxigraph, "to_graph": graph}
         try:
             if isinstance(source, Path):
                 self._store.bulk_load(path=str(source), **kwargs)
@@ -196,9 +203,9 @@ class OxigraphStore(TripleStore):
         except OSError as exc:
             raise StoreError(f"{name}: cannot load: {exc}; nothing was loaded") from None
 
-    def _count(self, graph: ox.NamedNode) -> int:
+    def _count(self, graph: str) -> int:
         rows = self._store.query(
-            f"SELECT (COUNT(*) AS ?n) WHERE {{ GRAPH <{graph.value}> {{ ?s ?p ?o }} }}"
+            f"SELECT (COUNT(*) AS ?n) WHERE {{ GRAPH {nt_iri(graph)} {{ ?s ?p ?o }} }}"
         )
         return int(next(iter(rows))["n"].value)
 
@@ -218,12 +225,6 @@ class OxigraphStore(TripleStore):
     def graphs(self) -> list[str]:
         return sorted(g.value for g in self._live_graph_nodes())
 
-    def triple_count(self, graph: str | None = None) -> int:
-        if graph is not None:
-            nt_iri(graph)
-            return self._count(ox.NamedNode(graph))
-        return sum(self._count(g) for g in self._live_graph_nodes())
-
     def select(
         self,
         query: str,
@@ -234,19 +235,15 @@ class OxigraphStore(TripleStore):
     ) -> list[Row]:
         result = self._run(query, bindings, graphs)
         if not isinstance(result, ox.QuerySolutions):
-            raise StoreError("select() needs a SELECT query; use ask() or construct()")
-        names = [v.value for v in result.variables]
-        # Iterating a solution is faster than looking each variable up by name.
-        if native:
-            return [dict(zip(names, solution, strict=True)) for solution in result]
-        return [dict(zip(names, map(to_rdflib, solution), strict=True)) for solution in result]
+            raise wrong_query_form("select")
+        return solution_rows([v.value for v in result.variables], result, native=native)
 
     def ask(
         self, query: str, *, bindings: Bindings | None = None, graphs: Sequence[str] | None = None
     ) -> bool:
         result = self._run(query, bindings, graphs)
         if not isinstance(result, ox.QueryBoolean):
-            raise StoreError("ask() needs an ASK query")
+            raise wrong_query_form("ask")
         return bool(result)
 
     def construct(
@@ -254,7 +251,7 @@ class OxigraphStore(TripleStore):
     ) -> Graph:
         result = self._run(query, bindings, graphs)
         if not isinstance(result, ox.QueryTriples):
-            raise StoreError("construct() needs a CONSTRUCT or DESCRIBE query")
+            raise wrong_query_form("construct")
         data = result.serialize(format=ox.RdfFormat.N_TRIPLES)
         return Graph().parse(data=data, format="nt")
 

@@ -11,18 +11,14 @@ from kg.base.resources import ontology_files
 from kg.base.vocab import ONTOLOGY_GRAPH
 from kg.stores.base import RdfFormat, RdfSyntaxError, StoreError, TripleStore
 
-_OX = {
-    RdfFormat.TURTLE: ox.RdfFormat.TURTLE,
-    RdfFormat.N_TRIPLES: ox.RdfFormat.N_TRIPLES,
-    RdfFormat.RDF_XML: ox.RdfFormat.RDF_XML,
-}
+__all__ = ["load_files", "load_ontology"]
 
 
 def _as_ntriples(path: Path) -> bytes:
     """Parse one RDF file completely (so a syntax error is found before anything is written)."""
     fmt = RdfFormat.from_path(path)
     try:
-        quads = ox.parse(path=str(path), format=_OX[fmt])
+        quads = ox.parse(path=str(path), format=fmt.oxigraph)
         return ox.serialize(quads, format=ox.RdfFormat.N_TRIPLES)
     except SyntaxError as exc:
         raise RdfSyntaxError(f"{path}: {exc}") from None

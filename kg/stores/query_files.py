@@ -32,6 +32,21 @@ from kg.base.vocab import PREFIXES, TIME_BUCKET_S
 from kg.rdf.sparql_params import parameter_names, variable_names
 from kg.stores.base import QuerySyntaxError, StoreError, TripleStore
 
+__all__ = [
+    "PARAM_TYPES",
+    "Parameter",
+    "QueryFile",
+    "QueryParameterError",
+    "bind_arguments",
+    "check_syntax",
+    "expand_iri",
+    "find_query",
+    "list_queries",
+    "parameter_value",
+    "parse_query_file",
+    "run_query",
+]
+
 PARAM_TYPES = ("iri", "time", "xsd:double", "xsd:integer", "xsd:string")
 _BUCKET_SUFFIX = "_bucket"
 _HEADER = re.compile(r"^#\s*(Question|Parameter|Returns):\s*(.*)$")
