@@ -23,10 +23,9 @@ import pyoxigraph as ox
 import pytest
 from virtuoso import DBA_PASSWORD, DBA_USER, require_virtuoso, start_virtuoso
 
-from kg.cli.remote import local_graph_ntriples
 from kg.demo import run_demo
 from kg.neem.narrative import NeemExportError
-from kg.stores.embedded import OxigraphStore
+from kg.stores.embedded import OxigraphStore, local_graph_ntriples
 from kg.stores.query_files import QueryFile, list_queries, run_query
 from kg.stores.remote import RemoteConfig, SparqlStore
 

@@ -116,12 +116,12 @@ def test_a_graph_under_a_loading_marker_is_invisible_and_dropped_on_reopen(tmp_p
     # What a crash in the middle of a first load leaves behind: the marker and part of the data.
     import pyoxigraph as ox
 
-    from kg.stores.embedded import _LOADING
+    from kg.stores.embedded import LOADING_MARKER
 
     with open_store(tmp_path / "kg") as store:
         store.replace_graph("https://example.org/graph/kept", NT_OLD)
         raw = store._store
-        raw.add(ox.Quad(ox.NamedNode(G), _LOADING, ox.Literal("t"), ox.DefaultGraph()))
+        raw.add(ox.Quad(ox.NamedNode(G), LOADING_MARKER, ox.Literal("t"), ox.DefaultGraph()))
         raw.bulk_load(
             input=NT_NEW[:5000].rsplit(b"\n", 1)[0] + b"\n",
             format=ox.RdfFormat.N_TRIPLES,

@@ -14,47 +14,15 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import click
-import pyoxigraph as ox
 
-from kg.base.vocab import STAGING_BASE, episode_graph
+from kg.base.vocab import episode_graph
 from kg.stores.base import StoreError
+from kg.stores.embedded import local_graph_ntriples
 
-__all__ = ["EXPORT_CHUNK_BYTES", "LOADING_MARKER", "export", "local_graph_ntriples"]
+__all__ = ["EXPORT_CHUNK_BYTES", "export"]
 
-#: The embedded store's marker of a graph whose load has not finished (kg/stores/embedded.py).
-LOADING_MARKER = "https://w3id.org/scenekg/control#loadInProgress"
 #: Bytes per chunk handed to the remote store while streaming the local graph out.
 EXPORT_CHUNK_BYTES = 8 * 1024 * 1024
-
-
-def local_graph_ntriples(directory: Path, graph: str) -> tuple[bytes, int]:
-    """The N-Triples of one live graph of an on-disk embedded store, and its triple count.
-
-    Raises ``StoreError`` when the directory is no store, the graph is absent, or its load
-    never finished (a crashed load the embedded store would drop when next opened).
-    """
-    if not directory.is_dir():
-        raise StoreError(f"no local store at {directory}; give the --store directory that holds it")
-    try:
-        store = ox.Store.read_only(str(directory))
-    except OSError as exc:
-        raise StoreError(f"cannot open the local store {directory} read-only: {exc}") from None
-    node = ox.NamedNode(graph)
-    graphs = {g.value for g in store.named_graphs() if isinstance(g, ox.NamedNode)}
-    unfinished = {
-        q.subject.value
-        for q in store.quads_for_pattern(
-            None, ox.NamedNode(LOADING_MARKER), None, ox.DefaultGraph()
-        )
-    }
-    if graph not in graphs or graph in unfinished:
-        episodes = sorted(g for g in graphs - unfinished if not g.startswith(STAGING_BASE))
-        raise StoreError(
-            f"{graph} is not in the local store {directory}; it holds: "
-            + (", ".join(episodes) or "no graphs")
-        )
-    data = store.dump(format=ox.RdfFormat.N_TRIPLES, from_graph=node) or b""
-    return data, data.count(b"\n")
 
 
 def _chunks(data: bytes, size: int = EXPORT_CHUNK_BYTES) -> Iterator[bytes]:

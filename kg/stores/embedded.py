@@ -39,10 +39,10 @@ from kg.stores.base import (
     wrong_query_form,
 )
 
-__all__ = ["OxigraphStore"]
+__all__ = ["LOADING_MARKER", "OxigraphStore", "local_graph_ntriples"]
 
 #: Marks a graph as being loaded (subject = the graph). Lives in the store's default graph.
-_LOADING = ox.NamedNode("https://w3id.org/scenekg/control#loadInProgress")
+LOADING_MARKER = ox.NamedNode("https://w3id.org/scenekg/control#loadInProgress")
 
 
 class _ChunkReader(io.RawIOBase):
@@ -98,7 +98,9 @@ class OxigraphStore(TripleStore):
             self._store.remove_graph(graph)
         for graph in self._loading_graphs():
             self._store.remove_graph(graph)
-        for marker in list(self._store.quads_for_pattern(None, _LOADING, None, ox.DefaultGraph())):
+        for marker in list(
+            self._store.quads_for_pattern(None, LOADING_MARKER, None, ox.DefaultGraph())
+        ):
             self._store.remove(marker)
 
     # -- helpers -------------------------------------------------------------------------
@@ -110,7 +112,7 @@ class OxigraphStore(TripleStore):
         ]
 
     def _loading_graphs(self) -> set[ox.NamedNode]:
-        markers = self._store.quads_for_pattern(None, _LOADING, None, ox.DefaultGraph())
+        markers = self._store.quads_for_pattern(None, LOADING_MARKER, None, ox.DefaultGraph())
         return {q.subject for q in markers if isinstance(q.subject, ox.NamedNode)}
 
     def _live_graph_nodes(self) -> list[ox.NamedNode]:
@@ -155,7 +157,7 @@ class OxigraphStore(TripleStore):
         node = ox.NamedNode(graph)
         if node in set(self._store.named_graphs()):
             return self._replace_existing(node, target, source, format, name)
-        marker = ox.Quad(node, _LOADING, ox.Literal(uuid.uuid4().hex), ox.DefaultGraph())
+        marker = ox.Quad(node, LOADING_MARKER, ox.Literal(uuid.uuid4().hex), ox.DefaultGraph())
         self._store.add(marker)
         before = len(self._store)
         try:
@@ -266,3 +268,31 @@ class OxigraphStore(TripleStore):
             self._store.flush()
             # pyoxigraph has no close(): RocksDB's lock goes when the last reference does.
             self._store = None
+
+
+def local_graph_ntriples(directory: Path, graph: str) -> tuple[bytes, int]:
+    """The N-Triples of one live graph of an on-disk embedded store, and its triple count.
+
+    Raises ``StoreError`` when the directory is no store, the graph is absent, or its load
+    never finished (a crashed load the embedded store would drop when next opened).
+    """
+    if not directory.is_dir():
+        raise StoreError(f"no local store at {directory}; give the --store directory that holds it")
+    try:
+        store = ox.Store.read_only(str(directory))
+    except OSError as exc:
+        raise StoreError(f"cannot open the local store {directory} read-only: {exc}") from None
+    node = ox.NamedNode(graph)
+    graphs = {g.value for g in store.named_graphs() if isinstance(g, ox.NamedNode)}
+    unfinished = {
+        q.subject.value
+        for q in store.quads_for_pattern(None, LOADING_MARKER, None, ox.DefaultGraph())
+    }
+    if graph not in graphs or graph in unfinished:
+        episodes = sorted(g for g in graphs - unfinished if not is_staging_graph(g))
+        raise StoreError(
+            f"{graph} is not in the local store {directory}; it holds: "
+            + (", ".join(episodes) or "no graphs")
+        )
+    data = store.dump(format=ox.RdfFormat.N_TRIPLES, from_graph=node) or b""
+    return data, data.count(b"\n")
