@@ -26,6 +26,8 @@ from rdflib.namespace import OWL
 from kg.base.resources import ontology_dir
 from kg.base.vocab import ACT
 
+__all__ = ["N_JOINTS_V1", "N_JOINTS_V2", "BodyModel", "BodyModelError", "BodyPart", "body_model"]
+
 N_JOINTS_V2 = 25
 N_JOINTS_V1 = 20
 

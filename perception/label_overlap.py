@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["label_iou"]
+
 
 def label_iou(
     pred: np.ndarray, true: np.ndarray, *, background: int | None = None

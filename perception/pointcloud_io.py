@@ -32,6 +32,24 @@ from pathlib import Path
 
 import numpy as np
 
+__all__ = [
+    "MILLIMETRE_MEDIAN_RANGE_M",
+    "EmptyCloudError",
+    "PcdHeader",
+    "PointCloud",
+    "PointCloudError",
+    "UnitsError",
+    "check_units",
+    "lzf_compress_literal",
+    "pack_rgb",
+    "read_pcd",
+    "read_ply",
+    "read_point_cloud",
+    "unpack_rgb",
+    "write_pcd",
+    "write_ply",
+]
+
 #: Median distance of the finite points from the sensor origin (metres) above which a cloud is
 #: taken to be in millimetres: RGB-D sensors see 0.4–8 m, so 20 m is far beyond any real
 #: tabletop or room frame, while the same frame in millimetres reads 400–8000.

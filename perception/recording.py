@@ -5,7 +5,7 @@ The steps (issue #5), each a module of its own, glued here:
 1. **Skeletons** — the file is read by the reader of its format (:func:`read_skeletons`); the
    joints are moved from the body tracker's camera frame into the map through the transform
    chain of the recording (robot trajectory and sensor mount, :mod:`perception.frames`) at
-   each frame's time; persons and body parts become boxes (:mod:`perception.skeleton_trace`).
+   each frame's time; persons and body parts become boxes (:mod:`perception.skeleton_boxes`).
    A frame for which no pose is known masks the skeletons (never extrapolated).
 2. **Tabletop objects** — each point cloud is moved into the map at its own time, segmented
    (:mod:`perception.tabletop.segmentation`; gravity is the map's −z, and spheres around the
@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from kg.base.vocab import ACT, QS
-from perception.body_model import body_model
+from perception.body import body_model
 from perception.frames import TransformChain
 from perception.hand_carry import CarryParams, follow_carrying_hands
 from perception.pointcloud_io import PointCloudError, read_point_cloud
@@ -47,8 +47,8 @@ from perception.readers import (
 )
 from perception.recording_manifest import CloudSource, Recording, SkeletonSource
 from perception.resample import DEFAULT_MAX_AGE_S, DEFAULT_MAX_GAP_S, resample_tracks
+from perception.skeleton_boxes import SkeletonTraceParams, skeleton_trace
 from perception.skeleton_recording import SkeletonRecording
-from perception.skeleton_trace import SkeletonTraceParams, skeleton_trace
 from perception.tabletop.colour import ColourPrototypes
 from perception.tabletop.params import SegmentationParams, TrackingParams
 from perception.tabletop.segmentation import FrameSegmentation, segment_frame

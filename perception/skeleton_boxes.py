@@ -26,9 +26,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from kg.base.vocab import QS
-from perception.body_model import body_model
+from perception.body import body_model
 from perception.skeleton_recording import SkeletonRecording
 from perception.trace import Entity, Trace
+
+__all__ = ["SkeletonTraceParams", "skeleton_trace", "transform_joints"]
 
 
 @dataclass(frozen=True)

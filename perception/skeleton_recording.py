@@ -2,7 +2,7 @@
 
 Conventions (all readers):
 
-- Joints are the 25 Kinect v2 joints in SDK order (:mod:`perception.body_model`), positions in
+- Joints are the 25 Kinect v2 joints in SDK order (:mod:`perception.body`), positions in
   metres in the sensor's camera frame. Kinect v1 recordings fill the 20 mapped joints; the
   others are masked (NaN, state 0) and listed in :attr:`SkeletonRecording.missing_joints`.
 - Tracking state per joint: 0 not tracked, 1 inferred, 2 tracked (the Kinect SDK's values).
@@ -26,7 +26,20 @@ from pathlib import Path
 
 import numpy as np
 
-from perception.body_model import N_JOINTS_V2, body_model
+from perception.body import N_JOINTS_V2, body_model
+
+__all__ = [
+    "ReadReport",
+    "ReidentifyParams",
+    "SkeletonFormatError",
+    "SkeletonRecording",
+    "SkippedFrame",
+    "TrackingState",
+    "assemble_recording",
+    "mask_joints",
+    "mask_recording",
+    "reidentify",
+]
 
 
 class TrackingState(IntEnum):

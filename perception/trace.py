@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+__all__ = ["Entity", "EpisodeInfo", "Trace"]
+
 
 @dataclass(frozen=True)
 class Entity:

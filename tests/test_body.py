@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from kg.base.vocab import ACT
-from perception.body_model import N_JOINTS_V1, N_JOINTS_V2, body_model
+from perception.body import N_JOINTS_V1, N_JOINTS_V2, body_model
 
 # Independent of the ontology: the Kinect v2 JointType order (also in the NTU SOURCE.md) and the
 # Kinect v1 SDK order (UTKinect SOURCE.md).

@@ -6,8 +6,8 @@ import numpy as np
 
 from kg.base.vocab import ACT, QS
 from kg.synthetic.skeletons import make_skeleton_scene
-from perception.body_model import body_model
-from perception.skeleton_trace import SkeletonTraceParams, skeleton_trace, transform_joints
+from perception.body import body_model
+from perception.skeleton_boxes import SkeletonTraceParams, skeleton_trace, transform_joints
 
 
 def test_entities_and_hand_boxes():

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from kg.synthetic.skeletons import make_skeleton_scene
-from perception.body_model import body_model
+from perception.body import body_model
 from perception.readers import (
     read_msr_action3d,
     read_ntu_skeleton,

@@ -16,7 +16,7 @@ from kg.synthetic.skeletons import (
     make_long_recording,
     make_skeleton_scene,
 )
-from perception.body_model import body_model
+from perception.body import body_model
 from perception.readers import read_ntu_skeleton
 
 

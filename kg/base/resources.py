@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+__all__ = ["ONTOLOGY_FILES", "ontology_dir", "ontology_files", "queries_dir"]
+
 _PACKAGE_DIR = Path(__file__).resolve().parent.parent  # kg/
 
 

@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+__all__ = ["THP_DEFRAG", "thp_defrag_policy", "tune_memory", "usable_cores"]
+
 #: Where Linux shows the transparent-huge-page defragmentation policy.
 THP_DEFRAG = Path("/sys/kernel/mm/transparent_hugepage/defrag")
 #: Policies under which a fault in an madvised region compacts memory synchronously.

@@ -8,8 +8,31 @@ and ``tests/test_terms_declared.py`` checks that every ``QS.<term>`` / ``ACT.<te
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 
 from rdflib import Namespace
+
+__all__ = [
+    "ACT",
+    "ACT_ONTOLOGY",
+    "ALIGNMENT_ONTOLOGY",
+    "DATA_BASE",
+    "GRAPH_BASE",
+    "ONTOLOGY_GRAPH",
+    "PREFIXES",
+    "PROJECT_PREFIXES",
+    "QS",
+    "QS_ONTOLOGY",
+    "STAGING_BASE",
+    "TIME_BUCKET_S",
+    "XSD",
+    "check_episode_id",
+    "episode_base",
+    "episode_graph",
+    "map_base",
+    "map_graph",
+    "qname",
+]
 
 QS = Namespace("https://w3id.org/scenekg/ontology/qs#")
 ACT = Namespace("https://w3id.org/scenekg/ontology/activities#")
@@ -77,3 +100,23 @@ def map_graph(map_id: str) -> str:
 def map_base(map_id: str) -> str:
     """The IRI prefix of every individual of one map."""
     return DATA_BASE + "map/" + check_episode_id(map_id) + "/"
+
+
+#: The project's own two namespaces, for short names in messages and pictures.
+PROJECT_PREFIXES: dict[str, str] = {"qs": str(QS), "act": str(ACT)}
+
+
+def qname(iri: object, prefixes: Mapping[str, str] = PROJECT_PREFIXES) -> str | None:
+    """``iri`` as ``prefix:local`` under the first of ``prefixes`` (prefix → namespace) whose
+    namespace it starts with, else None (each caller says what an unknown IRI looks like).
+
+    >>> qname(QS.Touches), qname("http://example.org/x")
+    ('qs:Touches', None)
+    >>> qname("http://www.w3.org/2002/07/owl#Class", PREFIXES)
+    'owl:Class'
+    """
+    text = str(iri)
+    for prefix, ns in prefixes.items():
+        if text.startswith(ns):
+            return f"{prefix}:{text[len(ns) :]}"
+    return None

@@ -20,6 +20,20 @@ import numpy as np
 
 from perception.floorplan.params import DEFAULT_PARAMS, FloorPlanParams
 
+__all__ = [
+    "OPEN3D_SUFFIXES",
+    "SUFFIXES",
+    "TEXT_SUFFIXES",
+    "CloudError",
+    "CloudReport",
+    "CloudUnitsError",
+    "check_units",
+    "drop_nonfinite",
+    "load_cloud",
+    "read_points",
+    "voxel_downsample",
+]
+
 TEXT_SUFFIXES = (".xyz", ".txt", ".pts")
 OPEN3D_SUFFIXES = (".ply", ".pcd")
 SUFFIXES = TEXT_SUFFIXES + OPEN3D_SUFFIXES + (".npy", ".bin")

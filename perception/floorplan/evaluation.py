@@ -42,6 +42,20 @@ from scipy.optimize import linear_sum_assignment
 from perception.floorplan.model import FloorPlan, WallSegment
 from perception.label_overlap import label_iou
 
+__all__ = [
+    "EvaluationError",
+    "EvaluationParams",
+    "FloorPlanScore",
+    "SegmentationScore",
+    "WallMatch",
+    "evaluate",
+    "evaluate_segmentation",
+    "iou_matrix",
+    "match_walls",
+    "rasterise",
+    "segmentation_labels",
+]
+
 
 class EvaluationError(ValueError):
     """Inputs the metrics cannot compare (label images of different shapes, bad parameters)."""

@@ -16,6 +16,8 @@ from typing import Literal
 import numpy as np
 from shapely.geometry import Polygon
 
+__all__ = ["FloorPlan", "Opening", "Structure", "StructureKind", "WallSegment"]
+
 StructureKind = Literal["room", "corridor"]
 
 

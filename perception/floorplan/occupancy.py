@@ -22,6 +22,15 @@ from scipy import ndimage
 
 from perception.floorplan.cloud_input import CloudError
 
+__all__ = [
+    "OccupancyGrid",
+    "OccupancyParams",
+    "classify_map",
+    "load_occupancy_map",
+    "occupancy_to_points",
+    "read_grey",
+]
+
 
 @dataclass(frozen=True)
 class OccupancyParams:

@@ -24,6 +24,8 @@ from perception.floorplan.rooms import SupportProfile, close_gaps
 from perception.floorplan.wall_clusters import WallLine
 from perception.floorplan.walls import floor_grid
 
+__all__ = ["find_openings", "support_gaps"]
+
 
 def support_gaps(profile: SupportProfile, params: FloorPlanParams = DEFAULT_PARAMS) -> np.ndarray:
     """(K, 2) stretches [t_a, t_b] of interior support gaps of opening width."""

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
 
+__all__ = ["DEFAULT_PARAMS", "FloorPlanParams"]
+
 
 @dataclass(frozen=True)
 class FloorPlanParams:

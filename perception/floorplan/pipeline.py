@@ -31,6 +31,8 @@ from perception.floorplan.rooms import select_spaces, support_profiles, supporte
 from perception.floorplan.wall_clusters import WallLine, cluster_walls, complete_single_faces
 from perception.floorplan.walls import Levels, extract_wall_candidates
 
+__all__ = ["STEPS", "Progress", "extract_floor_plan", "wall_segments"]
+
 #: The pipeline's steps, in order, for progress reporting.
 STEPS = ("validate", "walls", "clusters", "rooms", "openings")
 

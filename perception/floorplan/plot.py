@@ -14,6 +14,8 @@ import numpy as np
 
 from perception.floorplan.model import FloorPlan
 
+__all__ = ["plot_floor_plan"]
+
 _KIND_COLOUR = {"room": "#4caf50", "corridor": "#ff9800"}
 
 

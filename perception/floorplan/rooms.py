@@ -47,6 +47,24 @@ from perception.floorplan.params import DEFAULT_PARAMS, FloorPlanParams
 from perception.floorplan.wall_clusters import WallLine
 from perception.floorplan.walls import Levels, floor_grid
 
+__all__ = [
+    "Arrangement",
+    "Spaces",
+    "SupportProfile",
+    "build_arrangement",
+    "cell_floor_free",
+    "classify",
+    "close_gaps",
+    "equivalent_rectangle",
+    "line_arrangement",
+    "merge_free_cells",
+    "select_spaces",
+    "side_support",
+    "support_profiles",
+    "supported_pieces",
+    "wall_slabs",
+]
+
 #: Edges of the arrangement are matched between cells by their rounded end points (m).
 _EDGE_DIGITS = 7
 

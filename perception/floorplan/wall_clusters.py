@@ -29,6 +29,17 @@ from sklearn.cluster import DBSCAN
 from perception.floorplan.params import DEFAULT_PARAMS, FloorPlanParams
 from perception.floorplan.walls import WallCandidates, floor_grid
 
+__all__ = [
+    "WallLine",
+    "cluster_walls",
+    "complete_single_faces",
+    "fit_wall_line",
+    "mean_axis",
+    "offset_clusters",
+    "orientation_clusters",
+    "pair_faces",
+]
+
 
 @dataclass(frozen=True)
 class WallLine:

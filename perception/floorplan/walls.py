@@ -37,6 +37,18 @@ from scipy.spatial import cKDTree
 from perception.floorplan.cloud_input import voxel_downsample
 from perception.floorplan.params import DEFAULT_PARAMS, FloorPlanParams
 
+__all__ = [
+    "Levels",
+    "WallCandidates",
+    "estimate_normals",
+    "extract_wall_candidates",
+    "floor_grid",
+    "grow_regions",
+    "point_spacing",
+    "region_lines",
+    "storey_levels",
+]
+
 
 @dataclass(frozen=True)
 class Levels:

@@ -44,6 +44,14 @@ import numpy as np
 
 from kg.base.runtime import usable_cores
 
+__all__ = [
+    "DEFAULT_CHUNK_BYTES",
+    "DecimalText",
+    "NotDecimalTextError",
+    "parse_decimal_text",
+    "parse_decimals",
+]
+
 #: Bytes per chunk: large enough that the per-chunk Python steps do not matter, small enough
 #: that a chunk's temporaries stay in the cache.
 DEFAULT_CHUNK_BYTES = 1 << 20

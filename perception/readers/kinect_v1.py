@@ -1,7 +1,7 @@
 """Kinect v1 (20-joint) text formats: UTKinect-Action3D and MSR Action3D, reader and writer.
 
 Both are mapped onto the 25 Kinect v2 joints through the ontology's v1 annotation
-(:attr:`perception.body_model.BodyModel.v1_to_v2`); the five v2 joints without a v1 counterpart
+(:attr:`perception.body.BodyModel.v1_to_v2`); the five v2 joints without a v1 counterpart
 (Neck, HandTipLeft, ThumbLeft, HandTipRight, ThumbRight) are masked, never invented, and named in
 ``SkeletonRecording.missing_joints``. Neither format has tracking states or orientations: every
 joint read is "tracked" (MSR: unless below ``min_confidence``), orientations are NaN.
@@ -34,13 +34,25 @@ from typing import Literal
 
 import numpy as np
 
-from perception.body_model import N_JOINTS_V1, N_JOINTS_V2, body_model
+from perception.body import N_JOINTS_V1, N_JOINTS_V2, body_model
 from perception.skeleton_recording import (
     SkeletonFormatError,
     SkeletonRecording,
     SkippedFrame,
     assemble_recording,
 )
+
+__all__ = [
+    "MSR_FRAME_RATE_HZ",
+    "MSR_JOINT_ORDER",
+    "UTKINECT_FRAME_RATE_HZ",
+    "ActionLabel",
+    "read_msr_action3d",
+    "read_utkinect_joints",
+    "read_utkinect_labels",
+    "write_msr_action3d",
+    "write_utkinect_joints",
+]
 
 UTKINECT_FRAME_RATE_HZ = 30.0
 #: MSR Action3D was recorded at 15 frames per second (Li, Zhang & Liu, CVPR-W 2010).

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from perception.body_model import N_JOINTS_V2
+from perception.body import N_JOINTS_V2
 from perception.readers.decimal_text import DecimalText, NotDecimalTextError, parse_decimal_text
 from perception.skeleton_recording import (
     SkeletonFormatError,
@@ -44,6 +44,15 @@ from perception.skeleton_recording import (
     SkippedFrame,
     assemble_recording,
 )
+
+__all__ = [
+    "COLOR_INTRINSICS",
+    "DEPTH_INTRINSICS",
+    "NTU_FRAME_RATE_HZ",
+    "NTU_MAX_BODIES",
+    "read_ntu_skeleton",
+    "write_ntu_skeleton",
+]
 
 NTU_FRAME_RATE_HZ = 30.0
 #: Kinect v2 tracks at most 6 bodies.

@@ -31,12 +31,22 @@ from pathlib import Path
 
 import numpy as np
 
-from perception.body_model import N_JOINTS_V2, body_model
+from perception.body import N_JOINTS_V2, body_model
 from perception.skeleton_recording import (
     SkeletonFormatError,
     SkeletonRecording,
     assemble_recording,
 )
+
+__all__ = [
+    "ORIENTATION_COLUMNS",
+    "REQUIRED_COLUMNS",
+    "TIME_TOLERANCE_S",
+    "read_skeleton_csv",
+    "read_skeleton_json",
+    "write_skeleton_csv",
+    "write_skeleton_json",
+]
 
 REQUIRED_COLUMNS = ("time_s", "person", "joint", "x", "y", "z", "state")
 ORIENTATION_COLUMNS = ("qw", "qx", "qy", "qz")

@@ -24,6 +24,16 @@ from pathlib import Path
 
 import numpy as np
 
+__all__ = [
+    "UNKNOWN_LABEL",
+    "ColourDescriptors",
+    "ColourPrototypes",
+    "delta_e",
+    "describe_groups",
+    "rgb_hue",
+    "rgb_to_lab",
+]
+
 UNKNOWN_LABEL = "object"
 
 # sRGB (linear) → XYZ, D65 (IEC 61966-2-1)

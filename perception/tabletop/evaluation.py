@@ -17,6 +17,8 @@ import numpy as np
 
 from perception.label_overlap import label_iou
 
+__all__ = ["ObjectMatch", "Summary", "iou_matrix", "match_objects", "mosd_objects", "summarise"]
+
 
 class _Rates:
     """Precision and recall from ``n_matched``, ``n_pred`` and ``n_true`` (NaN when 0)."""

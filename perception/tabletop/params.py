@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+__all__ = ["SegmentationParams", "TrackingParams"]
+
 
 @dataclass(frozen=True)
 class SegmentationParams:

@@ -49,6 +49,18 @@ from perception.tabletop.colour import (
 )
 from perception.tabletop.params import SegmentationParams
 
+__all__ = [
+    "DEFAULT_PARAMS",
+    "LABEL_OTHER",
+    "LABEL_TABLE",
+    "FrameSegmentation",
+    "SupportPlane",
+    "TabletopObjects",
+    "dbscan",
+    "find_support_plane",
+    "segment_frame",
+]
+
 DEFAULT_PARAMS = SegmentationParams()
 
 LABEL_OTHER = -1  # background, invalid, or dropped

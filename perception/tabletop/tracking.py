@@ -45,6 +45,15 @@ from perception.tabletop.colour import delta_e
 from perception.tabletop.params import TrackingParams
 from perception.tabletop.segmentation import FrameSegmentation
 
+__all__ = [
+    "DEFAULT_TRACKING",
+    "FrameTracks",
+    "ObjectTracker",
+    "TrackArrays",
+    "distance_to_path",
+    "track_sequence",
+]
+
 DEFAULT_TRACKING = TrackingParams()
 _BLOCKED = 1e9  # cost of a gated-out pair
 
