@@ -8,6 +8,8 @@ import numpy as np
 
 from kg.grounding.facts import MAX_ARGS, EntityTable, Facts
 
+__all__ = ["entity_table", "fact_table"]
+
 
 def entity_table(entities: Mapping[str, tuple[object, str | None]]) -> EntityTable:
     """``{name: (class IRI, name of the whole it is part of, or None)}`` as an EntityTable."""

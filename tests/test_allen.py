@@ -117,7 +117,7 @@ def test_points_follow_the_point_interval_convention():
         ((3, 3), (0, 3), "f"),  # a point at the end finishes it
         ((0, 3), (3, 3), "fi"),
         ((4, 4), (4, 4), "eq"),
-        ((0, np.inf), (5, np.inf), "fi"),  # open intervals end at +inf
+        ((0, np.inf), (5, np.inf), "fi"),  # infinite ends compare like OPEN: after every bound
     ],
 )
 def test_hand_written_boundaries(a, b, expected):

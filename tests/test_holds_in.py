@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import doctest
+import importlib
 
 import numpy as np
 import pytest
@@ -237,7 +238,9 @@ def test_hysteresis_handles_many_columns_in_blocks():
 
 
 def test_docstring_examples_run():
-    import kg.grounding.time.holds_in as module
+    # by name: the package kg.grounding.time re-exports the function holds_in, which shadows
+    # the module of the same name as an attribute of the package
+    module = importlib.import_module("kg.grounding.time.holds_in")
 
     result = doctest.testmod(module)
     assert result.attempted > 0 and result.failed == 0

@@ -8,7 +8,6 @@ frame intervals, so meets is ``end == begin`` exactly.
 
 from __future__ import annotations
 
-import itertools
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +24,7 @@ from kg.grounding.rules.interactions import (
     evaluate,
     load_definitions,
 )
-from kg.grounding.rules.matching import _join_condition, _join_condition_own
+from kg.grounding.rules.matching import join_condition
 
 DATA = Path(__file__).parent / "data"
 
@@ -490,11 +489,8 @@ def test_join_condition_agrees_with_all_pairs() -> None:
 
     codes = relate_intervals(lb[:, None], le[:, None], rb[None, :], re[None, :])
     same = lk[:, None] == rk[None, :]
-    for rels, join in itertools.product(
-        ({2}, {0, 2}, {4, 6, 8}, {1}, {10, 11, 12}, {3, 7, 9, 5}),
-        (_join_condition, _join_condition_own),
-    ):
-        got = join((lk, lb, le, lo), (rk, rb, re, ro), frozenset(rels), max_gap=12)
+    for rels in ({2}, {0, 2}, {4, 6, 8}, {1}, {10, 11, 12}, {3, 7, 9, 5}):
+        got = join_condition((lk, lb, le, lo), (rk, rb, re, ro), frozenset(rels), max_gap=12)
         want = same & np.isin(codes, list(rels))
         gap_b = (rb[None, :] - le[:, None]) > 12
         gap_bi = (lb[:, None] - re[None, :]) > 12

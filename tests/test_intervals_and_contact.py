@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from kg.base.intervals import maximal_intervals
-from kg.grounding.space.distance import box_gap, contact
+from kg.grounding.geometry import Boxes
+from kg.grounding.space import kinematics
+from kg.grounding.space.distance import contact
 
 
 def test_worked_example_of_the_module_docstring():
@@ -50,7 +52,8 @@ def test_gap_between_boxes_and_points():
     centres = np.array([[[0, 0, 0], [1.0, 0, 0], [0.5, 0.0, 0.0]]], dtype=float)
     half = np.array([[[0.25, 0.25, 0.25], [0.25, 0.25, 0.25], [0, 0, 0]]])
     valid = np.ones((1, 3), dtype=bool)
-    gap = box_gap(centres, half, valid, np.array([[0, 1], [0, 2], [2, 1]]))
+    boxes = Boxes.from_centres(centres, half, valid)
+    gap = kinematics.gap(boxes, np.array([[0, 1], [0, 2], [2, 1]]))
     assert gap[0] == pytest.approx([0.5, 0.25, 0.25])
 
 
@@ -58,7 +61,7 @@ def test_masked_samples_are_unknown_not_a_relation():
     centres = np.zeros((2, 2, 3))
     half = np.zeros((2, 2, 3))
     valid = np.array([[True, True], [True, False]])
-    c = contact(box_gap(centres, half, valid, np.array([[0, 1]])))
+    c = contact(kinematics.gap(Boxes.from_centres(centres, half, valid), np.array([[0, 1]])))
     assert c[:, 0].tolist() == [1, -1]
 
 

@@ -183,11 +183,11 @@ def test_masked_window_is_unknown():
 def test_bad_input():
     p = points(line([0, 0, 0], [0.3, 0, 0]), line([1, 0, 0], [0, 0, 0]))
     with pytest.raises(ValueError, match="smoothing_frames"):
-        mo.moving(p, smoothing_frames=4)
+        mo.moving(p, params=mo.Params(smoothing_frames=4))
     with pytest.raises(ValueError, match="moving_speed_m_s"):
-        mo.moving(p, moving_speed_m_s=-1)
+        mo.moving(p, params=mo.Params(moving_speed_m_s=-1))
     with pytest.raises(ValueError, match="frame_rate_hz"):
-        mo.moving(p, frame_rate_hz=0)
+        mo.moving(p, params=mo.Params(frame_rate_hz=0))
     with pytest.raises(ValueError, match="row 0"):
         mo.approaching(p, np.array([[0, 3]]))
     with pytest.raises(ValueError, match="triples"):

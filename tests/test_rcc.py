@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 
 from kg.base.vocab import QS
 from kg.grounding.geometry import Balls, Boxes, GeometryError, Points, Polylines
-from kg.grounding.space import rcc
-from kg.grounding.space.distance import DEFAULT_CONTACT_TOLERANCE_M, box_gap, contact
+from kg.grounding.space import kinematics, rcc
+from kg.grounding.space.distance import DEFAULT_CONTACT_TOLERANCE_M, contact
 from kg.grounding.vocabulary import UNKNOWN, rcc5, rcc8
 
 R8, R5 = rcc8(), rcc5()
@@ -192,7 +192,7 @@ def test_contact_agrees_with_the_distance_module():
     bx = Boxes.from_centres(centre, half, valid)
     pairs = np.array([(i, j) for i in range(10) for j in range(10) if i != j])
     codes = rcc.relate_boxes(bx, bx, pairs)
-    gap = box_gap(centre, half, valid, pairs)
+    gap = kinematics.gap(bx, pairs)
     ok = np.abs(gap - DEFAULT_CONTACT_TOLERANCE_M) > 1e-9  # away from rounding at the threshold
     np.testing.assert_array_equal(rcc.derived(codes, QS.Contact)[ok], contact(gap)[ok])
 

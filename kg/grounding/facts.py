@@ -1,7 +1,8 @@
 """Time-stamped facts, the tables the temporal layer works on (issue #4).
 
 A *fact* is one maximal interval of a fluent (``holds-in``) or one occurrence of an interaction
-(``occurs-in``): a type, its arguments, and a half-open frame interval ``[begin, end)``.
+(``occurs-in``): a type, its arguments, and a half-open frame interval ``[begin, end)``, open
+when it was still holding at the end of the data (the convention of :mod:`kg.base.intervals`).
 Facts of every kind share one columnar table, so rules can build on fluents and on other
 interactions alike. Entities are referred to by their index in an ``EntityTable``.
 
@@ -16,8 +17,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+__all__ = ["MAX_ARGS", "NO_ARG", "EntityTable", "Facts", "Grounding"]
+
 #: Argument slots a fact can carry (ternary fluents; interactions with up to 4 roles).
 MAX_ARGS = 4
+#: The entity index of an unused argument slot.
 NO_ARG = -1
 
 
@@ -56,9 +60,9 @@ class Facts:
         ``type`` indexes into it
     type : (n,) int32
     args : (n, MAX_ARGS) int64 — entity indices, ``NO_ARG`` where unused
-    begin, end : (n,) int64 — half-open frame interval; for an open fact ``end`` is the frame up
-        to which it was observed to hold (the end of the data so far)
-    open_end : (n,) bool — still holding when the data ended (true end unknown)
+    begin, end : (n,) int64 — half-open frame interval; for an open fact ``end`` is the end of
+        the data so far (:mod:`kg.base.intervals`)
+    open_end : (n,) bool — still holding when the data ended (true end unknown, ``>= end``)
     fact_id : (n,) int64 — unique ids, stable within an evaluation, used by ``Grounding``
     """
 

@@ -14,6 +14,12 @@ Gathering entities: ``a.lo[:, i]`` (fancy indexing on the entity axis) returns a
 non-contiguous array that is 4-8x slower to compute with; :func:`gather` and the ``take``
 method of every entity kind use ``np.take(..., axis=1)``, which returns C-contiguous arrays.
 
+Polygons: :func:`polygons_of` builds the shapely 2 polygons of chosen ``Polylines`` entities
+and :func:`check_polygons` only validates them (simple, non-zero area; the error names entity
+and frame). They live here, with the geometry they validate, so that
+:meth:`Polylines.check_simple` and the calculi (:mod:`kg.grounding.space.rcc_polygons`) share
+one check.
+
 Shared argument checks for the calculus modules live here too: :func:`check_index` (pairs or
 triples of entity indices) and :func:`check_same_frames` (entity sets on one time axis).
 """
@@ -23,6 +29,26 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields
 
 import numpy as np
+import shapely
+
+__all__ = [
+    "Balls",
+    "Boxes",
+    "GeometryError",
+    "IndexRangeError",
+    "OrientedPoints",
+    "Points",
+    "Polylines",
+    "Segments",
+    "check_index",
+    "check_kind",
+    "check_nonneg",
+    "check_polygons",
+    "check_same_frames",
+    "gather",
+    "nan_count",
+    "polygons_of",
+]
 
 
 class GeometryError(ValueError):
@@ -328,8 +354,8 @@ class Polylines(_Entities):
     ``vertices (n_frames, n_entities, max_vertices, 2)`` with ``counts (n_entities,)`` vertices
     used per entity (the rest is padding). ``closed`` says whether the last vertex joins the
     first. A polygon needs at least 3 vertices (checked here) and must not self-intersect nor
-    have zero area (checked with shapely by :meth:`check_simple`, which
-    :mod:`kg.grounding.space.rcc` calls for the polygons it uses; the error names entity and frame).
+    have zero area (checked with shapely by :meth:`check_simple`, and by :func:`check_polygons`
+    and :func:`polygons_of` for the polygons a calculus uses; the error names entity and frame).
     """
 
     vertices: np.ndarray
@@ -383,10 +409,110 @@ class Polylines(_Entities):
     def check_simple(self, entities=None) -> None:
         """Raise :class:`GeometryError` naming entity and frame if a valid sample of a chosen
         polygon (default: all) self-intersects or has zero area (shapely's validity)."""
-        from kg.grounding.space.rcc_polygons import polygons_of
-
         ents = np.arange(self.n_entities) if entities is None else np.asarray(entities)
         polygons_of(self, np.unique(ents))
+
+
+# --------------------------------------------------------------------------------------------
+# polygons: shapely construction and validation
+
+#: Relative margin of the numpy convexity shortcut: a strict turn must exceed this fraction of
+#: the product of the two edge lengths (far above the rounding of either) before numpy decides
+#: what shapely would.
+_CONVEX_MARGIN = 1e-9
+#: (frames × entities) values per block of frames in the numpy convexity test.
+_FRAME_CHUNK_VALUES = 1 << 14
+
+
+def _simple_convex(v: np.ndarray) -> np.ndarray:
+    """True where the polygon (…, n, 2), n = 3 or 4, is strictly convex (every turn strictly
+    the same way, no zero edge): then it is simple and of non-zero area, so shapely's
+    ``is_valid`` and ``area > 0`` need not be asked. False means "ask shapely"."""
+    n = v.shape[-2]
+    nxt = list(range(1, n)) + [0]  # vertex k+1 (a roll by -1), one vertex at a time
+    e = [v[..., nxt[k], :] - v[..., k, :] for k in range(n)]
+    left = right = None
+    with np.errstate(invalid="ignore"):
+        for k in range(n):
+            ek, fk = e[k], e[nxt[k]]
+            turn = ek[..., 0] * fk[..., 1] - ek[..., 1] * fk[..., 0]
+            margin = _CONVEX_MARGIN * (
+                np.hypot(ek[..., 0], ek[..., 1]) * np.hypot(fk[..., 0], fk[..., 1])
+            )
+            lk, rk = turn > margin, turn < -margin
+            left = lk if left is None else left & lk
+            right = rk if right is None else right & rk
+    return left | right
+
+
+def _require_closed(p: Polylines) -> None:
+    if not p.closed:
+        raise GeometryError("Polylines: open polylines are not regions; RCC-8 needs closed=True")
+
+
+def _invalid_polygon(p: Polylines, polygon, entity: int, frame: int) -> GeometryError:
+    """The error for a polygon of entity ``entity`` at ``frame`` that shapely finds invalid or
+    of zero area."""
+    reason = shapely.is_valid_reason(polygon)
+    if shapely.is_valid(polygon):
+        reason = "zero area"
+    return GeometryError(
+        f"Polylines: polygon entity {p.name(entity)} is not a simple polygon "
+        f"of non-zero area at frame {frame} ({reason})"
+    )
+
+
+def check_polygons(p: Polylines, entities: np.ndarray) -> None:
+    """The checks of :func:`polygons_of` without keeping the polygons: GeometryError for an
+    open polyline or an invalid polygon at a valid sample (the same first offender). Strictly
+    convex triangles and quadrilaterals are accepted by numpy; the rest go to shapely."""
+    _require_closed(p)
+    for count in np.unique(p.counts[entities]):
+        cols = np.flatnonzero(p.counts[entities] == count)
+        ents = entities[cols]
+        ok = p.valid[:, ents]
+        v = p.vertices[:, ents, :count]
+        if count <= 4:
+            ask = np.empty(ok.shape, dtype=bool)
+            step = max(1, _FRAME_CHUNK_VALUES // max(1, ents.size))
+            for f0 in range(0, ok.shape[0], step):  # in blocks of frames: cache-sized
+                f = slice(f0, f0 + step)
+                np.logical_and(ok[f], ~_simple_convex(v[f]), out=ask[f])
+        else:
+            ask = ok
+        if not ask.any():
+            continue
+        f_idx, c_idx = np.nonzero(ask)
+        polys = shapely.polygons(v[f_idx, c_idx])
+        bad = ~(shapely.is_valid(polys) & (shapely.area(polys) > 0))
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            raise _invalid_polygon(p, polys[k], int(ents[c_idx[k]]), int(f_idx[k]))
+
+
+def polygons_of(p: Polylines, entities: np.ndarray) -> np.ndarray:
+    """Shapely polygons (n_frames, len(entities)); masked samples get a placeholder.
+
+    Raises GeometryError for an open polyline or an invalid (self-intersecting, zero-area)
+    polygon at a valid sample.
+    """
+    _require_closed(p)
+    n_frames = p.vertices.shape[0]
+    out = np.empty((n_frames, entities.size), dtype=object)
+    for count in np.unique(p.counts[entities]):
+        cols = np.flatnonzero(p.counts[entities] == count)
+        ents = entities[cols]
+        v = p.vertices[:, ents, :count].copy()
+        ok = p.valid[:, ents]
+        angle = 2 * np.pi * np.arange(count) / count
+        v[~ok] = np.stack([np.cos(angle), np.sin(angle)], axis=1)  # placeholder, never used
+        polys = shapely.polygons(v)
+        bad = ok & ~(shapely.is_valid(polys) & (shapely.area(polys) > 0))
+        if bad.any():
+            frame, c = np.argwhere(bad)[0]
+            raise _invalid_polygon(p, polys[frame, c], int(ents[c]), int(frame))
+        out[:, cols] = polys
+    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -435,6 +561,15 @@ def check_same_frames(**sets: _Entities | np.ndarray) -> int:
         listed = ", ".join(f"{k} has {v}" for k, v in frames.items())
         raise GeometryError(f"time axes differ: {listed} frames; they must be the same")
     return next(iter(frames.values()))
+
+
+def check_nonneg(name: str, value: float) -> float:
+    """``value`` as a float, else ValueError naming ``name`` unless it is >= 0 (NaN is
+    refused too): the check of every threshold and tolerance of the calculi."""
+    value = float(value)
+    if not value >= 0:  # also rejects NaN
+        raise ValueError(f"{name} must be >= 0, got {value}")
+    return value
 
 
 def check_kind(value, kinds: tuple[type, ...], name: str) -> None:

@@ -13,31 +13,30 @@ definitions and, given a robot plan, the permissions.
 Fact types produced, per pair group (flags of :class:`PairGroup`)
 -----------------------------------------------------------------
 ``rcc``
-    The eight RCC-8 base relations (``qs:DisconnectedFrom`` … ) of :func:`kg.grounding.space.rcc.
-    relate_boxes`, and the derived unions ``qs:Contact``, ``qs:Discrete``, ``qs:Overlap``,
-    ``qs:ProperPart``, ``qs:PartOf``, each with its own maximal intervals (not fragments).
+    The eight RCC-8 base relations (``qs:DisconnectedFrom`` … ) of
+    :func:`kg.grounding.space.rcc.relate_boxes`, and the derived unions ``qs:Contact``,
+    ``qs:Discrete``, ``qs:Overlap``, ``qs:ProperPart``, ``qs:PartOf``, each with its own maximal
+    intervals (not fragments).
 ``touches``
     ``qs:Touches`` (= ``qs:Contact`` between a body part and a physical object): the same
     contact codes, as facts of their own, so that a reach_for is grounded in a touch.
 ``approaching``
-    ``qs:Approaching`` (:func:`kg.grounding.space.motion.approaching`), **masked by contact**: a
-    pair
-    in RCC contact (any relation but dc) is not approaching, since the gap cannot shrink any
-    further. Without this, the centred smoothing window makes the approach run on for half a
-    window into the touch (Allen *overlaps*), and the paper's ``meets(approach, touch)`` of
+    ``qs:Approaching`` (:func:`kg.grounding.space.motion.approaching`), **masked by contact**:
+    a pair in RCC contact (any relation but dc) is not approaching, since the gap cannot shrink
+    any further. Without this, the centred smoothing window makes the approach run on for half
+    a window into the touch (Allen *overlaps*), and the paper's ``meets(approach, touch)`` of
     reach_for could never hold on sensed data.
-``attached`
 ``attached``
-    ``qs:Attached`` (:func:`kg.grounding.space.motion.attached`), subject the object, object the
-    hand
-    (``attached(O, hand)`` in pick_up, put_down, pass_over).
+    ``qs:Attached`` (:func:`kg.grounding.space.motion.attached`), subject the object, object
+    the hand (``attached(O, hand)`` in pick_up, put_down, pass_over).
 ``support``
     The pairs are also *supports* for the vertical motion of their subjects (below).
 
 Unary vertical motion (:class:`VerticalGroup`): ``act:MovingUp`` / ``act:MovingDown`` of each
-entity of the group's classes: the smoothed vertical velocity (:func:`kg.grounding.space.kinematics.
-velocity`, the least-squares slope over ``smoothing_frames``, axis z of the map frame) above
-``vertical_speed_m_s`` / below ``-vertical_speed_m_s``. An entity **resting on a support** (in
+entity of the group's classes: the smoothed vertical velocity
+(:func:`kg.grounding.space.kinematics.velocity`, the least-squares slope over
+``smoothing_frames``, axis z of the map frame) above ``vertical_speed_m_s`` / below
+``-vertical_speed_m_s``. An entity **resting on a support** (in
 RCC contact, within a support pair group, with an entity whose top face is at most the contact
 tolerance above its bottom face) is not moving down: that makes put_down's ``meets(lower,
 support)`` exact instead of overlapping the contact by the smoothing half-window.
@@ -61,13 +60,13 @@ Example
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from kg.base.vocab import ACT, QS
 from kg.grounding.facts import EntityTable, Facts
-from kg.grounding.geometry import Boxes
+from kg.grounding.geometry import Boxes, check_nonneg
 from kg.grounding.rules.interactions import (
     Evaluation,
     RuleSet,
@@ -116,25 +115,30 @@ class NoiseParams:
 
 
 @dataclass(frozen=True)
-class MotionParams:
-    """Parameters of the motion relations (:mod:`kg.grounding.space.motion`), per pair group.
-
-    ``smoothing_frames``: centred window (odd, >= 3) of the least-squares rates;
-    ``moving_speed_m_s``: speed above which an entity moves (approaching, attached);
-    ``approach_speed_m_s``: rate at which the gap must shrink for approaching;
-    ``vertical_speed_m_s``: vertical speed for moving up / down; ``attached_tolerance_m``: rms
-    deviation of the relative position for attached.
+class MotionParams(motion.Params):
+    """The motion relations' parameters for one pair group: :class:`kg.grounding.space.motion.
+    Params` (every field, checked the same way) with the defaults for hands and handled
+    objects, and ``vertical_speed_m_s`` (m/s, >= 0), the vertical speed of moving up / down.
 
     The defaults suit hands and handled objects (0.3-0.5 m/s, millimetre jitter): a short
     window, so that a motion that starts or stops at frame f is seen to start or stop there
-    (within a frame), with thresholds between 0.2 and 0.5 of the speed.
+    (within a frame), with thresholds between 0.2 and 0.5 of the speed. The grounding sets
+    ``frame_rate_hz`` from the trace and ``contact_tolerance_m`` from the spec.
+
+    >>> MotionParams().moving_speed_m_s, WALKING.smoothing_frames
+    (0.1, 9)
     """
 
     smoothing_frames: int = 5
     moving_speed_m_s: float = 0.1
     approach_speed_m_s: float = 0.1
     vertical_speed_m_s: float = 0.12
-    attached_tolerance_m: float = motion.DEFAULT_ATTACHED_TOLERANCE_M
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        object.__setattr__(
+            self, "vertical_speed_m_s", check_nonneg("vertical_speed_m_s", self.vertical_speed_m_s)
+        )
 
 
 #: Motion parameters for walking people (about 1.4 m/s, centimetre jitter).
@@ -332,14 +336,7 @@ def ground_trace(
             )
         m = group.motion
         if group.approaching:
-            a = motion.approaching(
-                boxes,
-                pairs,
-                approach_speed_m_s=m.approach_speed_m_s,
-                moving_speed_m_s=m.moving_speed_m_s,
-                smoothing_frames=m.smoothing_frames,
-                frame_rate_hz=trace.frame_rate,
-            )
+            a = motion.approaching(boxes, pairs, params=replace(m, frame_rate_hz=trace.frame_rate))
             a[(a == 1) & (codes != _DC) & (codes != UNKNOWN)] = 0  # in contact: not approaching
             out.add(
                 holds_in_single(
@@ -351,11 +348,7 @@ def ground_trace(
             a = motion.attached(
                 boxes,
                 pairs,
-                attached_tolerance_m=m.attached_tolerance_m,
-                contact_tolerance_m=tol,
-                moving_speed_m_s=m.moving_speed_m_s,
-                smoothing_frames=m.smoothing_frames,
-                frame_rate_hz=trace.frame_rate,
+                params=replace(m, contact_tolerance_m=tol, frame_rate_hz=trace.frame_rate),
             )
             out.add(
                 holds_in_single(

@@ -21,6 +21,23 @@ from rdflib.namespace import OWL, RDFS
 from kg.base.resources import ontology_dir
 from kg.base.vocab import QS
 
+__all__ = [
+    "UNKNOWN",
+    "Calculus",
+    "allen",
+    "block_algebra_axes",
+    "calculus",
+    "lr",
+    "members",
+    "movement",
+    "opra",
+    "qdc_distance",
+    "qdc_size",
+    "qs_graph",
+    "rcc5",
+    "rcc8",
+]
+
 #: Integer code for "unknown" (a masked or missing sample) in every relation series.
 UNKNOWN = -1
 
@@ -50,12 +67,15 @@ class Calculus:
 
 
 @cache
-def _qs_graph() -> Graph:
+def qs_graph() -> Graph:
+    """``ontology/qs.ttl`` parsed once (cached): the graph every vocabulary here is read from,
+    for modules that need more of it than the relation lists (e.g. ``rdfs:subClassOf`` links).
+    Do not modify it; it is shared."""
     return Graph().parse(ontology_dir() / "qs.ttl", format="turtle")
 
 
 def _unions(class_iri: URIRef) -> list[Calculus]:
-    graph = _qs_graph()
+    graph = qs_graph()
     found = []
     for head in graph.objects(class_iri, OWL.disjointUnionOf):
         members = [URIRef(m) for m in Collection(graph, head)]
@@ -132,7 +152,7 @@ def movement() -> Calculus:
 @cache
 def _subclass_closure(class_iri: str) -> frozenset[str]:
     """Every class that is ``rdfs:subClassOf*`` ``class_iri`` (named classes only)."""
-    graph = _qs_graph()
+    graph = qs_graph()
     found: set[str] = set()
     todo = [URIRef(class_iri)]
     while todo:
@@ -145,7 +165,7 @@ def _subclass_closure(class_iri: str) -> frozenset[str]:
 
 @cache
 def _members_cached(calc: Calculus, relation_iri: str) -> frozenset[int]:
-    graph = _qs_graph()
+    graph = qs_graph()
     if relation_iri in calc.relations:
         return frozenset(i for i, r in enumerate(calc.relations) if r == relation_iri)
     if relation_iri == calc.iri:

@@ -26,33 +26,59 @@ from rdflib.namespace import OWL
 
 from kg.base.resources import ontology_files
 from kg.base.vocab import ACT, QS
+from kg.base.vocab import qname as project_qname
 from kg.grounding.facts import MAX_ARGS
+from kg.grounding.time.allen import (
+    AFTER,
+    BEFORE,
+    CONTAINS,
+    DURING,
+    EQUALS,
+    FINISHED_BY,
+    FINISHES,
+    MEETS,
+    MET_BY,
+    OVERLAPPED_BY,
+    OVERLAPS,
+    STARTED_BY,
+    STARTS,
+)
 from kg.grounding.time.allen import CALCULUS as ALLEN
 from kg.grounding.time.allen import converse as allen_converse
+
+__all__ = [
+    "FLUENT_ROLES",
+    "Argument",
+    "Condition",
+    "DefinitionError",
+    "InteractionDefinition",
+    "PermissionDefinition",
+    "RuleSet",
+    "TemporalConstraint",
+    "Variables",
+    "load_definitions",
+    "qname",
+]
 
 #: Argument positions of fluent facts, by role (docs/ontology-conventions.md).
 FLUENT_ROLES: tuple[str, ...] = (str(QS.subject), str(QS.object), str(QS.reference))
 
-_C = ALLEN.code
-_B, _BI, _M, _MI = _C("b"), _C("bi"), _C("m"), _C("mi")
-_O, _OI, _S, _SI = _C("o"), _C("oi"), _C("s"), _C("si")
-_D, _DI, _F, _FI, _EQ = _C("d"), _C("di"), _C("f"), _C("fi"), _C("eq")
 _ALLEN_BY_IRI = {iri: code for code, iri in enumerate(ALLEN.relations)}
 #: One interval pair (subject, object) realising each Allen relation, for the progress check.
 _EXAMPLES = {
-    _B: ((0, 1), (2, 3)),
-    _BI: ((2, 3), (0, 1)),
-    _M: ((0, 1), (1, 2)),
-    _MI: ((1, 2), (0, 1)),
-    _O: ((0, 2), (1, 3)),
-    _OI: ((1, 3), (0, 2)),
-    _S: ((0, 1), (0, 2)),
-    _SI: ((0, 2), (0, 1)),
-    _D: ((1, 2), (0, 3)),
-    _DI: ((0, 3), (1, 2)),
-    _F: ((1, 2), (0, 2)),
-    _FI: ((0, 2), (1, 2)),
-    _EQ: ((0, 1), (0, 1)),
+    BEFORE: ((0, 1), (2, 3)),
+    AFTER: ((2, 3), (0, 1)),
+    MEETS: ((0, 1), (1, 2)),
+    MET_BY: ((1, 2), (0, 1)),
+    OVERLAPS: ((0, 2), (1, 3)),
+    OVERLAPPED_BY: ((1, 3), (0, 2)),
+    STARTS: ((0, 1), (0, 2)),
+    STARTED_BY: ((0, 2), (0, 1)),
+    DURING: ((1, 2), (0, 3)),
+    CONTAINS: ((0, 3), (1, 2)),
+    FINISHES: ((1, 2), (0, 2)),
+    FINISHED_BY: ((0, 2), (1, 2)),
+    EQUALS: ((0, 1), (0, 1)),
 }
 
 
@@ -109,7 +135,7 @@ class TemporalConstraint:
 
 
 @dataclass(frozen=True)
-class _Variables:
+class Variables:
     """Variable constraints shared by interaction and permission definitions."""
 
     #: var -> tuple of alternatives; each alternative is a tuple of class IRIs (any of them)
@@ -143,7 +169,7 @@ class InteractionDefinition:
     role_variables: tuple[str, ...]
     conditions: tuple[Condition, ...]
     temporal: tuple[TemporalConstraint, ...]
-    variables: _Variables
+    variables: Variables
     begins_with: str | None
     ends_with: str | None
     ends_at_beginning_of: str | None
@@ -165,7 +191,7 @@ class PermissionDefinition:
     role_variables: tuple[str, ...]
     blocked_by: tuple[Condition, ...]
     unless: tuple[Condition, ...]
-    variables: _Variables
+    variables: Variables
     source: Path | None = None
 
 
@@ -276,10 +302,10 @@ class _Reader:
     def one(self, subject, prop, kind: str, *, required: bool = True):
         values = list(self.g.objects(subject, prop))
         if len(values) > 1:
-            raise self.fail(f"more than one {_qname(prop)} on a {kind}")
+            raise self.fail(f"more than one {qname(prop)} on a {kind}")
         if not values:
             if required:
-                raise self.fail(f"a {kind} has no {_qname(prop)}")
+                raise self.fail(f"a {kind} has no {qname(prop)}")
             return None
         return values[0]
 
@@ -288,7 +314,7 @@ class _Reader:
         if value is None:
             return None
         if not isinstance(value, Literal):
-            raise self.fail(f"{_qname(prop)} of a {kind} must be a literal, got {value}")
+            raise self.fail(f"{qname(prop)} of a {kind} must be a literal, got {value}")
         return str(value)
 
     def integer(self, subject, prop, kind: str) -> int | None:
@@ -300,20 +326,20 @@ class _Reader:
         except (TypeError, ValueError):
             number = None
         if number is None or number < 0:
-            raise self.fail(f"{_qname(prop)} must be a non-negative integer, got {value!r}")
+            raise self.fail(f"{qname(prop)} must be a non-negative integer, got {value!r}")
         return number
 
     def iri(self, subject, prop, kind: str) -> str:
         value = self.one(subject, prop, kind)
         if not isinstance(value, URIRef):
-            raise self.fail(f"{_qname(prop)} of a {kind} must be an IRI, got {value!r}")
+            raise self.fail(f"{qname(prop)} of a {kind} must be an IRI, got {value!r}")
         return str(value)
 
     def defined_class(self) -> str:
         cls = self.iri(self.node, ACT.defines, "definition")
         if cls not in self.onto.classes:
             raise self.fail(
-                f"act:defines {_qname(cls)}, which is not a class declared in the loaded ontology"
+                f"act:defines {qname(cls)}, which is not a class declared in the loaded ontology"
             )
         return cls
 
@@ -323,13 +349,13 @@ class _Reader:
             role = self.iri(b, ACT.role, "role binding")
             if role not in self.onto.properties:
                 raise self.fail(
-                    f"undefined role {_qname(role)} in act:roleBinding (not a property declared "
+                    f"undefined role {qname(role)} in act:roleBinding (not a property declared "
                     "in the loaded ontology)"
                 )
             var = self.text(b, ACT.variable, "role binding")
             pos = self.integer(b, ACT.position, "role binding")
             if pos is None:
-                raise self.fail(f"role binding {_qname(role)} has no act:position")
+                raise self.fail(f"role binding {qname(role)} has no act:position")
             bindings.append((pos, role, var))
         bindings.sort()
         if [p for p, _, _ in bindings] != list(range(len(bindings))):
@@ -344,12 +370,12 @@ class _Reader:
         return tuple(r for _, r, _ in bindings), tuple(v for _, _, v in bindings)
 
     def condition(self, node, prop) -> Condition:
-        kind = _qname(prop) + " condition"
+        kind = qname(prop) + " condition"
         name = self.text(node, ACT.conditionName, kind)
         fact_type = self.iri(node, ACT.factType, kind)
         if fact_type not in self.onto.classes:
             raise self.fail(
-                f"condition {name!r}: undefined fluent type {_qname(fact_type)} (act:factType is "
+                f"condition {name!r}: undefined fluent type {qname(fact_type)} (act:factType is "
                 "not a class declared in the loaded ontology)"
             )
         args = []
@@ -364,7 +390,7 @@ class _Reader:
             raise self.fail(f"condition {name!r} gives a role twice")
         return Condition(name, fact_type, tuple(args))
 
-    def variables(self) -> _Variables:
+    def variables(self) -> Variables:
         classes: dict[str, list[tuple[str, ...]]] = {}
         excluded: dict[str, set[str]] = {}
         part_of, distinct = [], []
@@ -377,7 +403,7 @@ class _Reader:
             ]:
                 if k not in self.onto.classes:
                     raise self.fail(
-                        f"variable {var!r}: act:{prop} {_qname(k)} is not a class declared "
+                        f"variable {var!r}: act:{prop} {qname(k)} is not a class declared "
                         "in the loaded ontology"
                     )
             if alternatives:
@@ -388,7 +414,7 @@ class _Reader:
                 part_of.append((var, whole))
             for other in sorted(str(w) for w in self.g.objects(c, ACT.distinctFrom)):
                 distinct.append((var, other))
-        return _Variables(
+        return Variables(
             {v: tuple(a) for v, a in sorted(classes.items())},
             tuple(part_of),
             tuple(distinct),
@@ -407,7 +433,7 @@ class _Reader:
             for r in self.g.objects(t, ACT.allenRelation):
                 if str(r) not in _ALLEN_BY_IRI:
                     raise self.fail(
-                        f"act:allenRelation {_qname(r)} is not an Allen base relation "
+                        f"act:allenRelation {qname(r)} is not an Allen base relation "
                         "(a member of qs:AllenFluent)"
                     )
                 rels.add(_ALLEN_BY_IRI[str(r)])
@@ -418,7 +444,7 @@ class _Reader:
             gap = self.integer(t, ACT.maxGapFrames, "temporal constraint")
             unbounded_value = self.one(t, ACT.unbounded, "temporal constraint", required=False)
             unbounded = bool(unbounded_value.toPython()) if unbounded_value is not None else False
-            if rels & {_B, _BI} and gap is None and not unbounded:
+            if rels & {BEFORE, AFTER} and gap is None and not unbounded:
                 raise self.fail(
                     f"temporal constraint {first!r}–{second!r} allows before/after without "
                     "act:maxGapFrames (an unbounded before joins every earlier fact; say "
@@ -427,7 +453,7 @@ class _Reader:
             out.append(TemporalConstraint(first, second, frozenset(rels), gap, unbounded))
         return tuple(out)
 
-    def check_bound(self, role_vars, variables: _Variables, bound: set[str]) -> None:
+    def check_bound(self, role_vars, variables: Variables, bound: set[str]) -> None:
         derivable = set(bound)
         changed = True
         while changed:
@@ -525,12 +551,14 @@ class _Reader:
         )
 
 
-def _qname(iri) -> str:
-    iri = str(iri)
-    for prefix, ns in (("qs:", str(QS)), ("act:", str(ACT))):
-        if iri.startswith(ns):
-            return prefix + iri[len(ns) :]
-    return f"<{iri}>"
+def qname(iri) -> str:
+    """``iri`` as ``qs:…`` or ``act:…`` when it is in one of the project's namespaces, else
+    ``<iri>`` (for messages and descriptions).
+
+    >>> qname(QS.Touches), qname("http://example.org/x")
+    ('qs:Touches', '<http://example.org/x>')
+    """
+    return project_qname(iri) or f"<{iri}>"
 
 
 def _unknown_interval(name: str, where: str, names: set[str]) -> str:
@@ -619,7 +647,7 @@ def load_definitions(*extra: Path | str, ontology: Sequence[Path | str] | None =
         if roles_by_class.setdefault(d.defines, d.roles) != d.roles:
             raise DefinitionError(
                 f"{d.source}: definition <{d.iri}>: its roles differ from those of another "
-                f"definition of {_qname(d.defines)}"
+                f"definition of {qname(d.defines)}"
             )
     for d in definitions:
         _check_roles(d, d.conditions, roles_by_class, onto)
@@ -638,13 +666,13 @@ def _check_roles(definition, conditions, roles_by_class, onto: _Ontology) -> Non
         for a in c.arguments:
             if a.role not in allowed:
                 what = (
-                    f"roles of {', '.join(_qname(k) for k in defined)}"
+                    f"roles of {', '.join(qname(k) for k in defined)}"
                     if defined
                     else "qs:subject, qs:object, qs:reference for a fluent"
                 )
                 raise DefinitionError(
                     f"{definition.source}: definition <{definition.iri}>: condition {c.name!r}: "
-                    f"undefined role {_qname(a.role)} (allowed: {what})"
+                    f"undefined role {qname(a.role)} (allowed: {what})"
                 )
 
 
@@ -742,8 +770,8 @@ def _stratify(definitions, onto):
                         if not _progress(d, name):
                             cycle = " → ".join(
                                 [
-                                    *(_qname(definitions[k].defines) for k in scc),
-                                    _qname(definitions[scc[0]].defines),
+                                    *(qname(definitions[k].defines) for k in scc),
+                                    qname(definitions[scc[0]].defines),
                                 ]
                             )
                             files = ", ".join(
@@ -751,7 +779,7 @@ def _stratify(definitions, onto):
                             )
                             raise DefinitionError(
                                 f"{d.source}: definition <{d.iri}>: cyclic without progress: "
-                                f"{cycle}; condition {name!r} of {_qname(d.defines)} uses the "
+                                f"{cycle}; condition {name!r} of {qname(d.defines)} uses the "
                                 "cycle's own output but the derived interval does not strictly "
                                 f"contain or follow it (definitions on the cycle: {files})"
                             )

@@ -14,7 +14,8 @@ is the node ``act:ReachForDefinition`` with conditions "approach" (``qs:Approach
 "touch" (``qs:Touches``), the constraint ``approach qs:Meets touch``, ``act:beginsWith
 "approach"`` and ``act:endsWith "touch"``.
 
-Semantics (time is frames, intervals half-open ``[begin, end)``, so ``meets`` is exact):
+Semantics (time is frames, intervals half-open ``[begin, end)``, so ``meets`` is exact; the
+convention of :mod:`kg.base.intervals`):
 
 - A fact of type T matches a condition on class C when T is in the subclass closure of C
   (``rdfs:subClassOf``, ``owl:equivalentClass``, members of ``owl:unionOf`` and
@@ -54,18 +55,18 @@ from kg.grounding.rules.definitions import (
     PermissionDefinition,
     RuleSet,
     TemporalConstraint,
-    _qname,
-    _Variables,
+    Variables,
     load_definitions,
+    qname,
 )
 from kg.grounding.rules.matching import (
     Matcher,
-    _allen_ok,
-    _dense_key,
-    _join_condition,
-    _joint_keys,
-    _Relation,
+    Matches,
+    allen_satisfied,
     concat_facts,
+    dense_key,
+    join_condition,
+    joint_keys,
 )
 
 __all__ = [
@@ -78,6 +79,7 @@ __all__ = [
     "RuleSet",
     "TemporalConstraint",
     "concat_facts",
+    "describe",
     "evaluate",
     "load_definitions",
 ]
@@ -138,7 +140,7 @@ class _Accumulator:
             )
         # first occurrence of every distinct row (old rows come first; the sort is stable)
         used = np.flatnonzero((a_all != NO_ARG).any(axis=0)).tolist() if n_old + n_new else []
-        k_args = _dense_key([a_all[:, c] for c in used], self.n_entities)
+        k_args = dense_key([a_all[:, c] for c in used], self.n_entities)
         b_all, e_all = b_all.astype(np.int64, copy=False), e_all.astype(np.int64, copy=False)
         span = int(e_all.max()) + 1
         k_time = (b_all * span + e_all) * 2 + o_all.astype(np.int64)
@@ -193,6 +195,26 @@ def evaluate(rules: RuleSet, facts: Facts, entities: EntityTable) -> Evaluation:
     -------
     Evaluation
         Derived facts and their grounding (Suchan & Bhatt 2017: "why do you say so?").
+
+    Example
+    -------
+    A right hand approaches a cup for 10 frames, then touches it (RCC-8 ``ec``, code 1) for 20:
+    the shipped definitions derive reach_for over both and grasping (a touch of at least 15
+    frames) over the touch.
+
+    >>> import numpy as np
+    >>> from kg.base.vocab import ACT, QS
+    >>> from kg.grounding.time.holds_in import holds_in
+    >>> ents = EntityTable(("p", "h", "cup"), (str(QS.Person), str(ACT.RightHand),
+    ...     str(ACT.Cup)), np.array([-1, 0, -1]))
+    >>> approach = holds_in([[1]] * 10 + [[0]] * 30, {str(QS.Approaching): {1}}, [[1, 2]])
+    >>> touch = holds_in([[0]] * 10 + [[1]] * 20 + [[0]] * 10,
+    ...     {str(QS.ExternallyConnectedTo): {1}}, [[1, 2]], first_fact_id=1)
+    >>> result = evaluate(load_definitions(), concat_facts(approach, touch), ents)
+    >>> for line in describe(result, ents):
+    ...     print(line)
+    act:ReachFor(p, h, cup) [0, 30): approach ← #0; touch ← #1
+    act:Grasping(p, h, cup) [10, 30): touch ← #1
     """
     if len(facts) and facts.args.max(initial=-1) >= len(entities.names):
         raise ValueError("evaluate: facts refer to entity indices beyond the entity table")
@@ -250,7 +272,7 @@ def _empty_facts(types: tuple[str, ...]) -> Facts:
     )
 
 
-def _join_order(d: InteractionDefinition, rels: dict[str, _Relation]) -> list[str]:
+def _join_order(d: InteractionDefinition, rels: dict[str, Matches]) -> list[str]:
     linked: dict[str, set[str]] = {c.name: set() for c in d.conditions}
     for t in d.temporal:
         linked[t.first].add(t.second)
@@ -290,7 +312,7 @@ def _evaluate_one(d: InteractionDefinition, matcher: Matcher, names: tuple[str, 
         rel = rels[name]
         shared = sorted(set(src) & set(rel.cols))
         if shared:
-            lkey, rkey = _joint_keys([col(v) for v in shared], [rel.cols[v] for v in shared], n_ent)
+            lkey, rkey = joint_keys([col(v) for v in shared], [rel.cols[v] for v in shared], n_ent)
         else:
             lkey = np.zeros(next(iter(idx.values())).shape[0], np.int64)
             rkey = np.zeros(len(rel), np.int64)
@@ -302,12 +324,12 @@ def _evaluate_one(d: InteractionDefinition, matcher: Matcher, names: tuple[str, 
                 drive = (k, t, other)
                 break
         if drive is None:
-            ia, ib = _join_condition((lkey, None, None, None), (rkey, None, None, None), None)
+            ia, ib = join_condition((lkey, None, None, None), (rkey, None, None, None), None)
         else:
             k, t, other = drive
             o = rels[other]
             oi = idx[other]
-            ia, ib = _join_condition(
+            ia, ib = join_condition(
                 (lkey, o.begin[oi], o.end[oi], o.open[oi]),
                 (rkey, rel.begin, rel.end, rel.open),
                 t.relations_from(other),
@@ -326,7 +348,7 @@ def _evaluate_one(d: InteractionDefinition, matcher: Matcher, names: tuple[str, 
                 continue
             a, b = rels[t.first], rels[t.second]
             ai, bi = idx[t.first], idx[t.second]
-            ok = _allen_ok(
+            ok = allen_satisfied(
                 a.begin[ai],
                 a.end[ai],
                 a.open[ai],
@@ -387,7 +409,7 @@ def _evaluate_one(d: InteractionDefinition, matcher: Matcher, names: tuple[str, 
     return args, begin[rows], end[rows], open_[rows], grounding
 
 
-def _apply_variable_constraints(variables: _Variables, cols, keep, matcher: Matcher):
+def _apply_variable_constraints(variables: Variables, cols, keep, matcher: Matcher):
     """Bind wholes from parts (nearest ancestor meeting the whole's class constraints), then
     check part-of, class and distinctness constraints. Returns (cols, keep)."""
     anc = matcher.ancestors
@@ -436,7 +458,7 @@ def describe(
     order = np.lexsort((d.end, d.begin))
     for i in order.tolist():
         args = ", ".join(entities.names[a] for a in d.args[i] if a >= 0)
-        name = _qname(d.types[d.type[i]])
+        name = qname(d.types[d.type[i]])
         end = f"{int(d.end[i])}{'…' if d.open_end[i] else ''}"
         parts = []
         for e in np.flatnonzero(g.derived == d.fact_id[i]).tolist():
@@ -445,7 +467,7 @@ def describe(
             if src in where:
                 f, j = where[src]
                 parts.append(
-                    f"{label} ← #{src} {_qname(f.types[f.type[j]])} [{f.begin[j]}, {f.end[j]})"
+                    f"{label} ← #{src} {qname(f.types[f.type[j]])} [{f.begin[j]}, {f.end[j]})"
                 )
             else:
                 parts.append(f"{label} ← #{src}")

@@ -1,13 +1,14 @@
 """Fact tables and the matching of definition conditions against them, with the joins.
 
 A :class:`Matcher` holds fact tables (fluents, then each batch of derived occurrences) and
-answers one condition at a time as a relation of variable columns and intervals
-(:class:`_Relation`): facts of every type in the condition class's closure, fluents as maximal
-intervals per argument tuple (:meth:`Matcher._coalesce`), class constraints applied. The joins
-combine relations on shared variables and one Allen constraint at a time, vectorised (numpy
-sorting and ``searchsorted``; :func:`_join_condition`). Used by
-:mod:`kg.grounding.rules.interactions`
-and :mod:`kg.grounding.rules.permissions`.
+answers one condition at a time as :class:`Matches`, variable columns and intervals: facts of
+every type in the condition class's closure, fluents as maximal intervals per argument tuple
+(:meth:`Matcher._coalesce`), class constraints applied. :func:`join_condition` combines the
+matches of two conditions on shared variables (keys from :func:`joint_keys`) and one Allen
+constraint, with the sort-and-sweep join of :func:`kg.grounding.time.allen_lists.allen_join`;
+:func:`allen_satisfied` checks a further constraint on pairs already joined. Intervals and open
+ends follow :mod:`kg.base.intervals`. Used by :mod:`kg.grounding.rules.interactions` and
+:mod:`kg.grounding.rules.permissions`.
 """
 
 from __future__ import annotations
@@ -16,33 +17,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from kg.grounding.facts import MAX_ARGS, EntityTable, Facts
-from kg.grounding.time.allen import relate_intervals
-
-try:  # the shared sort/sweep Allen join (issue #4 §2); the engine's own is the fallback
-    from kg.grounding.time.allen_lists import allen_join as _allen_join
-except ImportError:  # pragma: no cover - only while allen_lists is absent
-    _allen_join = None
+from kg.base.intervals import OPEN
 from kg.base.vocab import QS
-from kg.grounding.rules.definitions import (
-    _B,
-    _BI,
-    _D,
-    _DI,
-    _EQ,
-    _F,
-    _FI,
-    _M,
-    _MI,
-    _O,
-    _OI,
-    _S,
-    _SI,
-    FLUENT_ROLES,
-    Condition,
-    RuleSet,
-    _Variables,
-)
+from kg.grounding.facts import MAX_ARGS, EntityTable, Facts
+from kg.grounding.rules.definitions import FLUENT_ROLES, Condition, RuleSet, Variables
+from kg.grounding.time.allen import AFTER, BEFORE, relate_intervals
+from kg.grounding.time.allen_lists import allen_join
+
+__all__ = [
+    "Matcher",
+    "Matches",
+    "allen_satisfied",
+    "concat_facts",
+    "dense_key",
+    "join_condition",
+    "joint_keys",
+]
 
 # --------------------------------------------------------------------------------------------
 # Fact tables
@@ -88,7 +78,7 @@ class _Table:
 
 
 @dataclass
-class _Relation:
+class Matches:
     """The matches of one condition: variable columns and intervals, one row per match.
 
     ``ref[i] >= 0`` is the fact id the row was matched with; ``ref[i] < 0`` means a union of
@@ -107,8 +97,8 @@ class _Relation:
     def __len__(self) -> int:
         return int(self.begin.shape[0])
 
-    def take(self, idx: np.ndarray) -> _Relation:
-        return _Relation(
+    def take(self, idx: np.ndarray) -> Matches:
+        return Matches(
             {v: c[idx] for v, c in self.cols.items()},
             self.begin[idx],
             self.end[idx],
@@ -145,7 +135,7 @@ class Matcher:
         self.n = len(entities.names)
         self.defined = set(rules.defined_classes)
         self.tables: list[_Table] = []
-        self._cache: dict[tuple, _Relation] = {}
+        self._cache: dict[tuple, Matches] = {}
         self._is_a: dict[tuple[str, ...], np.ndarray] = {}
         depth = []
         parent = np.asarray(entities.part_of, dtype=np.int64)
@@ -171,7 +161,7 @@ class Matcher:
             self._is_a[alternatives] = mask
         return mask
 
-    def var_mask(self, variables: _Variables, var: str) -> np.ndarray | None:
+    def var_mask(self, variables: Variables, var: str) -> np.ndarray | None:
         """Mask over entities (and the trailing "no entity" slot): the classes ``var`` must
         have (every constraint, any of its alternatives) and must not have; None: no
         constraint."""
@@ -194,7 +184,7 @@ class Matcher:
             return None
         return [roles.index(r) for r in wanted]
 
-    def match(self, cond: Condition, variables: _Variables) -> _Relation:
+    def match(self, cond: Condition, variables: Variables) -> Matches:
         """All matches of ``cond``, with the class constraints of ``variables`` applied."""
         raw = self._raw(cond.fact_type, tuple(a.role for a in cond.arguments))
         cols: dict[str, np.ndarray] = {}
@@ -209,10 +199,10 @@ class Matcher:
             mask = self.var_mask(variables, var)
             if mask is not None:
                 keep &= mask[col]
-        rel = _Relation(cols, raw.begin, raw.end, raw.open, raw.ref, raw.group_ptr, raw.group_ids)
+        rel = Matches(cols, raw.begin, raw.end, raw.open, raw.ref, raw.group_ptr, raw.group_ids)
         return rel if keep.all() else rel.take(np.flatnonzero(keep))
 
-    def _raw(self, fact_type: str, roles: tuple[str, ...]) -> _Relation:
+    def _raw(self, fact_type: str, roles: tuple[str, ...]) -> Matches:
         """Facts matching ``fact_type``, columns keyed by role, as maximal intervals for
         fluents. Cached per fact type, roles and number of tables (derived facts come in
         new tables)."""
@@ -268,17 +258,17 @@ class Matcher:
         else:
             cat = [np.zeros(0, np.int64)] * (k + 2) + [np.zeros(0, bool), np.zeros(0, np.int64)]
         cols = {r: c.astype(np.int64, copy=False) for r, c in zip(roles, cat[:k], strict=True)}
-        rel = _Relation(cols, cat[k], cat[k + 1], cat[k + 2], cat[k + 3])
+        rel = Matches(cols, cat[k], cat[k + 1], cat[k + 2], cat[k + 3])
         if n_types > 1 and not any_defined:
             rel = self._coalesce(rel)
         self._cache[key] = rel
         return rel
 
-    def _coalesce(self, rel: _Relation) -> _Relation:
+    def _coalesce(self, rel: Matches) -> Matches:
         """Maximal intervals per argument tuple: union of overlapping or meeting rows."""
         if len(rel) == 0:
             return rel
-        key = _dense_key([rel.cols[v] for v in sorted(rel.cols)], self.n)
+        key = dense_key([rel.cols[v] for v in sorted(rel.cols)], self.n)
         span = int(rel.end.max()) + 2
         key = (
             np.unique(key, return_inverse=True)[1].reshape(-1)
@@ -317,10 +307,10 @@ class Matcher:
         out_ref[uncovered] = -1 - np.arange(int(uncovered.sum()))
         picked = order[first]
         cols = {v: c[picked] for v, c in rel.cols.items()}
-        return _Relation(cols, rb, re, ro, out_ref, group_ptr, ref[members])
+        return Matches(cols, rb, re, ro, out_ref, group_ptr, ref[members])
 
 
-def _joint_keys(
+def joint_keys(
     lcols: list[np.ndarray], rcols: list[np.ndarray], n_entities: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """Small non-negative int64 keys, in one key space for both sides, for tuples of entity
@@ -348,9 +338,9 @@ def _joint_keys(
     return inv[:nl], inv[nl:]
 
 
-def _dense_key(cols: list[np.ndarray], n_entities: int) -> np.ndarray:
-    """As :func:`_joint_keys`, for one side."""
-    return _joint_keys(cols, [c[:0] for c in cols], n_entities)[0]
+def dense_key(cols: list[np.ndarray], n_entities: int) -> np.ndarray:
+    """As :func:`joint_keys`, for one side."""
+    return joint_keys(cols, [c[:0] for c in cols], n_entities)[0]
 
 
 # --------------------------------------------------------------------------------------------
@@ -370,54 +360,47 @@ def _expand(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return owner, pos
 
 
-def _range_join(
-    lkey: np.ndarray,
-    lo_val: np.ndarray,
-    hi_val: np.ndarray,
-    rkey: np.ndarray,
-    rval: np.ndarray,
-    scale: int,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Pairs (i, j) with ``lkey[i] == rkey[j]`` and ``lo_val[i] <= rval[j] <= hi_val[i]``.
-
-    Sort the right side by (key, value) once and find each left row's range with two
-    ``searchsorted`` calls: O((n + m) log m + output).
-    """
-    comp = rkey * scale + rval
-    order = np.argsort(comp, kind="stable")
-    comp = comp[order]
-    base = lkey * scale
-    lo = np.searchsorted(comp, base + np.maximum(lo_val, 0), side="left")
-    hi = np.searchsorted(comp, base + np.minimum(hi_val, scale - 1), side="right")
-    hi = np.where(hi_val >= np.maximum(lo_val, 0), hi, lo)
+def _key_join(lkey: np.ndarray, rkey: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i, j) with ``lkey[i] == rkey[j]``, sorted by (i, j): the right side sorted by key
+    once, each left row's range found with two ``searchsorted`` calls (O((n + m) log m +
+    output))."""
+    order = np.argsort(rkey, kind="stable")
+    keys = rkey[order]
+    lo = np.searchsorted(keys, lkey, side="left")
+    hi = np.searchsorted(keys, lkey, side="right")
     owner, pos = _expand(lo, hi)
     return owner, order[pos]
 
 
-def _allen_ok(lb, le, lo, rb, re, ro, relations: frozenset[int], max_gap: int | None) -> np.ndarray:
+def allen_satisfied(
+    lb, le, lo, rb, re, ro, relations: frozenset[int], max_gap: int | None
+) -> np.ndarray:
     """Which pairs satisfy ``rel(left, right) in relations`` for every possible true end of an
-    open interval (observed end, or later)."""
+    open interval (observed end, or later: the bound ``OPEN`` of :mod:`kg.base.intervals`).
+
+    Each argument is a column over the pairs: left and right ``begin``, ``end``, ``open``.
+    ``max_gap`` bounds the gap of before/after (None: any gap).
+    """
 
     def ok(b1, e1, b2, e2) -> np.ndarray:
         codes = relate_intervals(b1, e1, b2, e2)
         good = np.isin(codes, list(relations))
         if max_gap is not None:
-            good &= ~((codes == _B) & (b2 - e1 > max_gap))
-            good &= ~((codes == _BI) & (b1 - e2 > max_gap))
+            good &= ~((codes == BEFORE) & (b2 - e1 > max_gap))
+            good &= ~((codes == AFTER) & (b1 - e2 > max_gap))
         return good
 
     good = ok(lb, le, rb, re)
     unsure = np.flatnonzero(good & (lo | ro))
     if unsure.size:
-        b1, e1 = lb[unsure].astype(float), le[unsure].astype(float)
-        b2, e2 = rb[unsure].astype(float), re[unsure].astype(float)
-        o1, o2 = lo[unsure], ro[unsure]
-        agree = ok(b1, np.where(o1, np.inf, e1), b2, e2) & ok(b1, e1, b2, np.where(o2, np.inf, e2))
+        b1, e1, o1 = lb[unsure], le[unsure], lo[unsure]
+        b2, e2, o2 = rb[unsure], re[unsure], ro[unsure]
+        agree = ok(b1, np.where(o1, OPEN, e1), b2, e2) & ok(b1, e1, b2, np.where(o2, OPEN, e2))
         good[unsure] = agree
     return good
 
 
-def _join_condition(
+def join_condition(
     left: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     right: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     relations: frozenset[int] | None,
@@ -427,111 +410,35 @@ def _join_condition(
     """The join step: pairs (ia, ib) of left and right rows with equal key and, if
     ``relations`` is given, ``rel(left interval, right interval)`` among them (Allen 1983).
 
-    ``left`` and ``right`` are ``(key, begin, end, open)``. Candidates come from range
-    searches on the right side sorted by (key, bound), one per family of relations, so the
-    cost is output-sensitive, never all pairs of a key:
+    ``left`` and ``right`` are ``(key, begin, end, open)``; without ``relations`` only the keys
+    are used (``begin``, ``end``, ``open`` may be None). With ``relations`` this is
+    :func:`kg.grounding.time.allen_lists.allen_join` (output-sensitive, never all pairs of a
+    key; a relation is taken only if it holds for every possible end of an open interval): a
+    before/after bounded by ``max_gap``, or, with ``unbounded`` (or no ``max_gap``), by the
+    whole data span. Returns the pairs sorted by (ia, ib).
 
-    - meets: ``right.begin == left.end``; met by: ``right.end == left.begin``;
-    - starts / started by / equals: equal begins; finishes / finished by: equal ends;
-    - overlaps, overlapped by, during, contains (and all relations that share time): the
-      closed intersection, found as ``right.begin ∈ [left.begin, left.end]`` plus
-      ``left.begin ∈ (right.begin, right.end]`` (disjoint cases);
-    - before: ``right.begin ∈ (left.end, left.end + max_gap]``; after likewise.
-
-    The candidates are then filtered exactly (``relate_intervals``, with open ends).
-    With ``relations`` this delegates to ``kg.grounding.time.allen_lists.allen_join`` (the shared
-    implementation of the same method) when that module is present; an unbounded
-    before/after is passed as a gap of the whole data span.
+    >>> from kg.grounding.time.allen import MEETS
+    >>> k = np.zeros(2, dtype=np.int64)
+    >>> closed = np.zeros(2, dtype=bool)
+    >>> left = (k, np.array([0, 10]), np.array([5, 12]), closed)
+    >>> right = (k, np.array([5, 11]), np.array([9, 20]), closed)
+    >>> ia, ib = join_condition(left, right, frozenset({MEETS}))
+    >>> ia.tolist(), ib.tolist()
+    ([0], [0])
     """
     lkey, lb, le, lo = left
     rkey, rb, re, ro = right
     if lkey.size == 0 or rkey.size == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    if relations is not None and _allen_join is not None:
-        rels = set(relations)
-        gap = None
-        if rels & {_B, _BI}:
-            span = int(max(le.max(), re.max()) - min(lb.min(), rb.min())) + 1
-            gap = span if unbounded or max_gap is None else int(max_gap)
-            if gap < 1:  # a gap of at least one frame is what before means
-                rels -= {_B, _BI}
-                gap = None
-        pairs = _allen_join(
-            lkey, lb, le, rkey, rb, re, rels, open_a=lo, open_b=ro, max_gap_frames=gap
-        )
-        return pairs.ia, pairs.ib
-    return _join_condition_own(left, right, relations, max_gap, unbounded)
-
-
-def _join_condition_own(
-    left: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
-    right: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
-    relations: frozenset[int] | None,
-    max_gap: int | None = None,
-    unbounded: bool = False,
-) -> tuple[np.ndarray, np.ndarray]:
-    """The engine's own implementation of :func:`_join_condition` (same method as
-    ``kg.grounding.time.allen_lists.allen_join``, which is used when present; tests check that the
-    two agree)."""
-    lkey, lb, le, lo = left
-    rkey, rb, re, ro = right
-    if lkey.size == 0 or rkey.size == 0:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
     if relations is None:  # equi-join on the key only
-        zeros_l, zeros_r = np.zeros_like(lkey), np.zeros_like(rkey)
-        return _range_join(lkey, zeros_l, zeros_l, rkey, zeros_r, 1)
-    t_max = int(max(le.max(), re.max())) + 1
-    gap = t_max if unbounded or max_gap is None else int(max_gap)
-    scale = t_max + gap + 2
-    families = set()
-    for r in relations:
-        if r in (_O, _OI, _D, _DI):
-            families.add("intersect")
-        elif r == _M:
-            families.add("meets")
-        elif r == _MI:
-            families.add("met_by")
-        elif r in (_S, _SI, _EQ):
-            families.add("begins")
-        elif r in (_F, _FI):
-            families.add("ends")
-        elif r == _B:
-            families.add("before")
-        elif r == _BI:
-            families.add("after")
-    if "intersect" in families:
-        families -= {"meets", "met_by", "begins", "ends"}
-    pairs = []
-    if "intersect" in families:
-        pairs.append(_range_join(lkey, lb, le, rkey, rb, scale))
-        jb, ja = _range_join(rkey, rb + 1, re, lkey, lb, scale)
-        pairs.append((ja, jb))
-    if "meets" in families:
-        pairs.append(_range_join(lkey, le, le, rkey, rb, scale))
-    if "met_by" in families:
-        pairs.append(_range_join(lkey, lb, lb, rkey, re, scale))
-    if "begins" in families:
-        pairs.append(_range_join(lkey, lb, lb, rkey, rb, scale))
-    if "ends" in families:
-        pairs.append(_range_join(lkey, le, le, rkey, re, scale))
-    if "before" in families:
-        pairs.append(_range_join(lkey, le + 1, le + gap, rkey, rb, scale))
-    if "after" in families:
-        pairs.append(_range_join(lkey, lb - gap, lb - 1, rkey, re, scale))
-    ia = np.concatenate([p[0] for p in pairs])
-    ib = np.concatenate([p[1] for p in pairs])
-    if len(pairs) > 1:
-        # the families are disjoint for proper intervals except equal begins and equal ends
-        # (both hold for eq pairs); points can fall into several: deduplicate then only
-        points = bool((lb == le).any() or (rb == re).any())
-        if points or ("begins" in families and "ends" in families):
-            code = ia * rkey.size + ib
-            order = np.argsort(code, kind="stable")
-            keep = np.ones(order.size, dtype=bool)
-            keep[1:] = code[order][1:] != code[order][:-1]
-            dup = order[keep]
-            ia, ib = ia[dup], ib[dup]
-    good = _allen_ok(
-        lb[ia], le[ia], lo[ia], rb[ib], re[ib], ro[ib], relations, None if unbounded else max_gap
-    )
-    return ia[good], ib[good]
+        return _key_join(lkey, rkey)
+    rels = set(relations)
+    gap = None
+    if rels & {BEFORE, AFTER}:
+        span = int(max(le.max(), re.max()) - min(lb.min(), rb.min())) + 1
+        gap = span if unbounded or max_gap is None else int(max_gap)
+        if gap < 1:  # a gap of at least one frame is what before means
+            rels -= {BEFORE, AFTER}
+            gap = None
+    pairs = allen_join(lkey, lb, le, rkey, rb, re, rels, open_a=lo, open_b=ro, max_gap_frames=gap)
+    return pairs.ia, pairs.ib

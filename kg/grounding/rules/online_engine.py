@@ -2,11 +2,10 @@
 
 :class:`OnlineEpisode` takes relation series window by window — several streams at once (one per
 calculus or pair set, each with its own fact-type mapping and noise parameters, as
-:class:`kg.grounding.time.online.OnlineHoldsIn`) — keeps the fluent facts known so far, and after
-each
-window re-evaluates the interaction definitions and permissions over everything known. Each
-window returns a :class:`Snapshot`: what a robot knows *now*, with every fluent fact and every
-occurrence marked **final** (cannot change any more, whatever frames come next) or
+:class:`kg.grounding.time.online.OnlineHoldsIn`) — keeps the fluent facts known so far, and
+after each window re-evaluates the interaction definitions and permissions over everything
+known. Each window returns a :class:`Snapshot`: what a robot knows *now*, with every fluent
+fact and every occurrence marked **final** (cannot change any more, whatever frames come next) or
 **provisional** (may still grow, shrink, vanish or be joined). :meth:`OnlineEpisode.finish`
 returns the result of the whole stream, equal to the batch pipeline (:func:`batch_episode`)
 exactly — same rows, same fact ids, same grounding — because the final fluents are put in the
@@ -87,11 +86,15 @@ from kg.grounding.time.holds_in import holds_in
 from kg.grounding.time.online import OnlineHoldsIn
 
 __all__ = [
+    "PLAN_ID_BASE",
+    "PROVISIONAL_ID_BASE",
     "OnlineEpisode",
     "Snapshot",
     "Stream",
     "batch_episode",
+    "fact_keys",
     "fact_rows",
+    "stream_facts",
 ]
 
 #: Fact ids of provisional fluent facts in a snapshot (they change from window to window).

@@ -29,7 +29,9 @@ the structure was empty.
 
 Interval arithmetic is by elementary segments: the bounds of all relevant intervals split the
 span, and coverage of each segment is found with ``searchsorted`` (linear merges over sorted
-lists; Allen 1983 for the relations).
+lists; Allen 1983 for the relations). The blocked set is computed a second time with
+:mod:`kg.grounding.time.interval_algebra` and the two must agree (checked whenever the unless
+conditions share the same variables with each blocking condition).
 """
 
 from __future__ import annotations
@@ -41,18 +43,18 @@ import numpy as np
 import rdflib
 from rdflib import URIRef
 
+from kg.base.intervals import close_gaps
 from kg.base.vocab import ACT
 from kg.grounding.facts import MAX_ARGS, NO_ARG, EntityTable, Facts
-from kg.grounding.rules.definitions import PermissionDefinition, RuleSet, _qname, load_definitions
+from kg.grounding.rules.definitions import PermissionDefinition, RuleSet, load_definitions, qname
 from kg.grounding.rules.interactions import Evaluation, evaluate
-from kg.grounding.rules.matching import Matcher, _joint_keys, concat_facts
-
-try:  # the shared keyed interval algebra (issue #4 §1); own linear merges are the fallback
-    from kg.grounding.time import interval_algebra as _ia
-except ImportError:  # pragma: no cover - only while interval_algebra is absent
-    _ia = None
+from kg.grounding.rules.matching import Matcher, concat_facts, joint_keys
+from kg.grounding.time.interval_algebra import IntervalLists, difference, normalise, union_all
 
 __all__ = [
+    "BLOCKED",
+    "EMPTY",
+    "EXCUSED",
     "ActionPermission",
     "PermissionAnswer",
     "PermissionResult",
@@ -64,6 +66,7 @@ __all__ = [
     "read_plan",
 ]
 
+#: The kinds of :class:`Segment`: nothing blocks, every blocking fact is excused, blocked.
 EMPTY, EXCUSED, BLOCKED = "empty", "excused", "blocked"
 
 
@@ -187,7 +190,7 @@ class ActionPermission:
         seg = self.segments[int(np.searchsorted(starts, t, side="right")) - 1]
         names = self.binding_names
         persons = tuple(self._names(seg.who))
-        action = f"{_qname(self.definition.defines)}({', '.join(names)})"
+        action = f"{qname(self.definition.defines)}({', '.join(names)})"
         place = ", ".join(names)
         if seg.kind == EMPTY:
             reason = f"permitted: {place} is empty (no blocking fact holds at frame {t})"
@@ -221,7 +224,7 @@ class PermissionResult:
         for item in self.items:
             if item.definition.defines == action and item.binding_names == binding:
                 return item
-        raise KeyError(f"no permission for {_qname(action)}({', '.join(binding)})")
+        raise KeyError(f"no permission for {qname(action)}({', '.join(binding)})")
 
     def poss_at(self, action: str, binding: tuple[str, ...] | str, t: int) -> PermissionAnswer:
         binding = (binding,) if isinstance(binding, str) else tuple(binding)
@@ -229,49 +232,26 @@ class PermissionResult:
 
 
 def _merge(intervals: np.ndarray) -> np.ndarray:
-    """Maximal intervals of sorted, disjoint-or-adjacent segments ``(k, 2)`` (linear)."""
-    if intervals.shape[0] == 0:
-        return intervals.reshape(0, 2)
-    start = np.ones(intervals.shape[0], dtype=bool)
-    start[1:] = intervals[1:, 0] != intervals[:-1, 1]
-    first = np.flatnonzero(start)
-    last = np.concatenate([first[1:], [intervals.shape[0]]]) - 1
-    return np.column_stack([intervals[first, 0], intervals[last, 1]])
+    """Maximal intervals of sorted, disjoint-or-adjacent segments ``(k, 2)``: adjacent ones
+    joined (linear)."""
+    one = np.zeros(intervals.shape[0], dtype=np.int64)  # all segments are of one series
+    _, begin, end = close_gaps(one, intervals[:, 0], intervals[:, 1], 0)
+    return np.column_stack([begin, end]).reshape(-1, 2)
 
 
-def _normalise(key: np.ndarray, begin: np.ndarray, end: np.ndarray):
-    """Sorted, disjoint, non-adjacent maximal intervals per key (a linear merge after one
-    sort), as ``interval_algebra`` requires of its inputs."""
-    keep = end > begin
-    key, begin, end = key[keep], begin[keep], end[keep]
-    if key.size == 0:
-        return key, begin, end
-    order = np.lexsort((begin, key))
-    key, begin, end = key[order], begin[order], end[order]
-    span = int(end.max()) - int(begin.min()) + 2
-    shifted = end - int(begin.min())
-    run_max = np.maximum.accumulate(key * span + shifted) - key * span + int(begin.min())
-    start = np.ones(key.size, dtype=bool)
-    start[1:] = (key[1:] != key[:-1]) | (begin[1:] > run_max[:-1])
-    first = np.flatnonzero(start)
-    return key[first], begin[first], np.maximum.reduceat(end, first)
-
-
-def _blocked_set(pieces, lo: int, hi: int) -> np.ndarray | None:
-    """``⋃_k (blocked_k − ⋃ unless_k)`` over the span with ``interval_algebra``; ``pieces`` is
-    a list of (blocked key, begin, end, unless key, begin, end) clipped to the span. Returns
-    ``(k, 2)`` intervals, or None without the module."""
-    if _ia is None:
-        return None
+def _blocked_set(pieces) -> np.ndarray:
+    """``⋃_k (blocked_k − ⋃ unless_k)`` with ``interval_algebra``; ``pieces`` is a list of
+    (blocked key, begin, end, unless key, begin, end) clipped to the span. Returns ``(k, 2)``
+    intervals."""
     parts = []
     for bk, bb, be, uk, ub, ue in pieces:
-        blocked = _ia.IntervalLists(*_normalise(bk, bb, be))
-        excused = _ia.IntervalLists(*_normalise(uk, ub, ue))
-        left = _ia.difference(blocked, excused)
-        parts.append(_ia.IntervalLists(np.zeros(len(left), np.int64), left.begin, left.end))
+        blocked = normalise(bk, bb, be)
+        excused = normalise(uk, ub, ue)
+        left = difference(blocked, excused)
+        parts.append(IntervalLists(np.zeros(len(left), np.int64), left.begin, left.end))
     if not parts:
         return np.zeros((0, 2), np.int64)
-    merged = _ia.union_all([_ia.IntervalLists(*_normalise(p.key, p.begin, p.end)) for p in parts])
+    merged = union_all([normalise(p.key, p.begin, p.end) for p in parts])
     return np.column_stack([merged.begin, merged.end]).astype(np.int64).reshape(-1, 2)
 
 
@@ -308,7 +288,7 @@ def evaluate_permissions(
                 i = int(hit[0])
                 args = ", ".join(entities.names[a] for a in f.args[i] if a >= 0)
                 end = f"{int(f.end[i])}{'…' if f.open_end[i] else ''}"
-                return f"{_qname(f.types[f.type[i]])}({args}) [{int(f.begin[i])}, {end}) #{fid}"
+                return f"{qname(f.types[f.type[i]])}({args}) [{int(f.begin[i])}, {end}) #{fid}"
         return f"#{fid}"
 
     items = []
@@ -388,7 +368,7 @@ def _one_binding(p, bind, blocked, unless, entities, span, describe_fact) -> Act
             useg, urow = cover(urel, urows)
             if useg.size == 0:
                 continue
-            lk, rk = _joint_keys(
+            lk, rk = joint_keys(
                 [rel.cols[v][row] for v in shared],
                 [urel.cols[v][urow] for v in shared],
                 len(entities.names),
@@ -451,7 +431,7 @@ def _one_binding(p, bind, blocked, unless, entities, span, describe_fact) -> Act
         u_e = [urel.end[urows] for _, _, urel, urows in u_parts] or [np.zeros(0, np.int64)]
         u_n = sum(urows.size for _, _, _, urows in u_parts)
         if shared:
-            bk, uk = _joint_keys([rel.cols[v][rows] for v in shared], u_cols, len(entities.names))
+            bk, uk = joint_keys([rel.cols[v][rows] for v in shared], u_cols, len(entities.names))
         else:
             bk, uk = np.zeros(rows.size, np.int64), np.zeros(u_n, np.int64)
         clip = np.clip
@@ -461,7 +441,7 @@ def _one_binding(p, bind, blocked, unless, entities, span, describe_fact) -> Act
                 uk, clip(np.concatenate(u_b), lo, hi), clip(np.concatenate(u_e), lo, hi),
             )
         )  # fmt: skip
-    checked = _blocked_set(pieces, lo, hi) if pieces is not None else None
+    checked = _blocked_set(pieces) if pieces is not None else None
     if checked is not None and checked.tolist() != _merge(iv[~ok]).tolist():
         raise AssertionError(  # the reasons (segments) and the interval algebra must agree
             f"poss_at: blocked set {checked.tolist()} != {_merge(iv[~ok]).tolist()}"

@@ -119,7 +119,7 @@ def relate_boxes(
     ValueError
         If ``pairs`` is malformed or an index is out of range, or ``tolerance_m`` < 0.
     """
-    tolerance_m = allen._check_tolerance(tolerance_m, "tolerance_m")
+    tolerance_m = allen.check_tolerance(tolerance_m, "tolerance_m")
     if not isinstance(a, Boxes) or not isinstance(b, Boxes):
         raise GeometryError("relate_boxes: a and b must be Boxes")
     if a.lo.shape[0] != b.lo.shape[0]:
@@ -140,7 +140,7 @@ def relate_boxes(
     for f0 in range(0, n_frames, step):
         f = slice(f0, min(n_frames, f0 + step))
         c = codes[f]
-        c[...] = allen._codes(
+        c[...] = allen.allen_codes(
             gather(a.lo[f], i),
             gather(a.hi[f], i),
             gather(b.lo[f], j),

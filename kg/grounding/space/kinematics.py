@@ -9,9 +9,10 @@ seconds, radians.
   segment, the vertex mean of a polyline, the position of an oriented point).
 - **size** — :func:`extent` (box side lengths), :func:`size` (area in 2D, volume in 3D) and
   :func:`characteristic_length` (the length the relative QDC thresholds scale with).
-- **distance** — :func:`gap`, the Euclidean distance between the closest points of two
-  entities (Points, Boxes, Balls in any mix; 0 when they touch or overlap), and
-  :func:`centre_distance` between positions.
+- **distance** — :func:`gap` between the extents of two entities (Points, Boxes, Balls in any
+  mix; defined there, with its building blocks :func:`box_gap_squared` and
+  :func:`gap_unmasked` for the calculi's block-wise loops), and :func:`centre_distance`
+  between positions.
 - **angle** — :func:`angle_between` two direction vectors, :func:`heading_of` a vector in
   the plane.
 - **movement velocity and direction** — :func:`velocity`, :func:`speed`, :func:`direction`:
@@ -24,6 +25,10 @@ Smoothing (:func:`smooth`, :func:`rate_of_change`): a **centred window** of
 value is the window mean, the rate of change the least-squares slope of the samples in the
 window, per second at ``frame_rate_hz``. Where a window holds a masked sample the result is
 NaN. Both are computed with cumulative sums in O(n_frames), independent of the window length.
+The window machinery (:func:`centred_window`, :func:`window_sum_blocks`,
+:func:`window_has_masked_block`, :func:`window_has_masked_rows`, :func:`per_frame`) is public
+for the motion relations (:mod:`kg.grounding.space.motion`), which sum other quantities over
+the same windows.
 """
 
 from __future__ import annotations
@@ -48,24 +53,37 @@ from kg.grounding.geometry import (
 __all__ = [
     "DEFAULT_FRAME_RATE_HZ",
     "DEFAULT_SMOOTHING_FRAMES",
+    "Solid",
     "angle_between",
     "angular_rate",
+    "box_gap_squared",
     "centre_distance",
+    "centred_window",
     "centres",
     "characteristic_length",
+    "check_rate",
+    "check_solids",
+    "check_window",
     "direction",
     "extent",
     "gap",
+    "gap_unmasked",
     "heading_of",
+    "pair_valid",
+    "per_frame",
     "position",
     "rate_of_change",
     "size",
     "smooth",
     "smooth_channels",
+    "solid_extent",
     "speed",
     "velocity",
     "window_has_masked",
+    "window_has_masked_block",
+    "window_has_masked_rows",
     "window_sum",
+    "window_sum_blocks",
 ]
 
 #: Default centred smoothing window (frames): 0.5 s at 30 Hz.
@@ -111,8 +129,19 @@ def _valid_for(x: np.ndarray, valid: np.ndarray, what: str) -> np.ndarray:
 
 
 @lru_cache(maxsize=16)
-def _window(n_frames: int, w: int) -> tuple[np.ndarray, ...]:
-    """Index bounds and time-offset moments of the centred window of each frame."""
+def centred_window(n_frames: int, w: int) -> tuple[np.ndarray, ...]:
+    """The centred window of ``w`` frames (odd) of each of ``n_frames`` frames, truncated at the
+    ends of the stream: ``(lo, hi, n, alpha, beta, t)``, each ``(n_frames,)``.
+
+    Frame ``t``'s window is ``lo[t] … hi[t]-1`` with ``n[t]`` samples; the least-squares slope
+    of samples ``x_s`` over it is ``alpha[t] * sum(s x_s) + beta[t] * sum(x_s)`` (``s`` the
+    absolute frame index; NaN where the window has one sample); ``t`` is the frame index as
+    float. Cached: the windows depend only on ``n_frames`` and ``w``.
+
+    >>> lo, hi, n, *_ = centred_window(5, 3)
+    >>> lo.tolist(), hi.tolist(), n.tolist()
+    ([0, 0, 1, 2, 3], [2, 3, 4, 5, 5], [2.0, 3.0, 3.0, 3.0, 2.0])
+    """
     h = w // 2
     t = np.arange(n_frames)
     lo = np.maximum(t - h, 0)
@@ -131,49 +160,20 @@ def _window(n_frames: int, w: int) -> tuple[np.ndarray, ...]:
     return lo, hi, n, alpha, beta, t.astype(np.float64)
 
 
-def _bshape(v: np.ndarray, ndim: int) -> np.ndarray:
+def per_frame(v: np.ndarray, ndim: int) -> np.ndarray:
+    """A per-frame vector ``v (n_frames,)`` reshaped to ``(n_frames, 1, …, 1)`` with ``ndim``
+    axes, so that it broadcasts against an ``(n_frames, …)`` array of that many axes.
+
+    >>> per_frame(np.arange(3), 3).shape
+    (3, 1, 1)
+    """
     return v.reshape(v.shape + (1,) * (ndim - 1))
 
 
-def _diff(c: np.ndarray, lo: np.ndarray, hi: np.ndarray, w: int) -> np.ndarray:
-    """``c[hi] - c[lo]`` per frame: slices in the interior, index arrays at the two ends."""
-    n_frames, h = c.shape[0] - 1, w // 2
-    out = np.empty((n_frames,) + c.shape[1:], dtype=c.dtype)
-    if n_frames > 2 * h:
-        np.subtract(c[w:], c[: n_frames + 1 - w], out=out[h : n_frames - h])
-        ends = np.r_[0:h, n_frames - h : n_frames]
-    else:
-        ends = np.arange(n_frames)
-    out[ends] = c[hi[ends]] - c[lo[ends]]
-    return out
-
-
-#: Width (columns per frame) from which :func:`_cumsum0` runs frame by frame: numpy's cumsum
-#: along axis 0 walks each column with a stride of a whole frame, which thrashes the cache on
-#: wide arrays (about 17 ns per element at 460 columns against 2-4 ns frame by frame).
+#: Width (columns per frame) from which :func:`window_sum_blocks` adds frame by frame: numpy's
+#: cumsum along axis 0 walks each column with a stride of a whole frame, which thrashes the
+#: cache on wide arrays (about 17 ns per element at 460 columns against 2-4 ns frame by frame).
 _ROW_LOOP_MIN_WIDTH = 100
-
-
-def _cumsum0(x: np.ndarray, dtype: type = np.float64) -> np.ndarray:
-    """Cumulative sum along the time axis with a leading zero row: ``(n_frames + 1, …)``.
-
-    Bit-identical to ``np.cumsum(x, axis=0)`` (the same sequential additions per column); on
-    wide arrays it adds whole frames, one contiguous row at a time.
-    """
-    c = np.empty((x.shape[0] + 1,) + x.shape[1:], dtype=dtype)
-    c[0] = 0
-    n_frames = x.shape[0]
-    width = int(np.prod(x.shape[1:], dtype=np.int64))
-    if width < _ROW_LOOP_MIN_WIDTH or n_frames < 2:
-        np.cumsum(x, axis=0, out=c[1:])
-        return c
-    c2 = c.reshape(n_frames + 1, width)
-    x2 = np.asarray(x).reshape(n_frames, width)
-    c2[1] = x2[0]
-    add = np.add
-    for i in range(1, n_frames):  # a loop over frames: each step one contiguous row
-        add(c2[i], x2[i], out=c2[i + 1])
-    return c
 
 
 #: Frames per block in the block-wise window sums: the temporaries of a block stay in cache
@@ -182,12 +182,21 @@ def _cumsum0(x: np.ndarray, dtype: type = np.float64) -> np.ndarray:
 _BLOCK_FRAMES = 256
 
 
-def _window_blocks(n_frames: int, w: int, rows, block: int | None = None):
+def window_sum_blocks(n_frames: int, w: int, rows, block: int | None = None):
     """Window sums block by block: yields ``(t0, t1, sums)``, ``sums`` the sums over the centred
-    window of frames ``t0 … t1-1`` of the input whose rows ``f0 … f1-1`` ``rows(f0, f1)``
-    returns (a fresh array). Bit-identical to ``_diff(_cumsum0(x), …)``: the cumulative sum
-    carries its running total from block to block, adding strictly in frame order."""
-    lo, hi, *_ = _window(n_frames, w)
+    window (:func:`centred_window`) of frames ``t0 … t1-1`` of the input whose rows
+    ``f0 … f1-1`` ``rows(f0, f1)`` returns (a fresh array, which may be modified).
+
+    The sums are differences of one cumulative sum over time, bit-identical to those of
+    ``np.cumsum(x, axis=0)`` over the whole input: the cumulative sum carries its running total
+    from block to block, adding strictly in frame order (on wide rows one whole frame at a
+    time). Blocks of ``block`` frames (default 256) keep the temporaries in cache.
+
+    >>> x = np.arange(5.0)
+    >>> [s.tolist() for _, _, s in window_sum_blocks(5, 3, lambda f0, f1: x[f0:f1].copy())]
+    [[1.0, 3.0, 6.0, 9.0, 7.0]]
+    """
+    lo, hi, *_ = centred_window(n_frames, w)
     h = w // 2
     block = _BLOCK_FRAMES if block is None else block
     carry = None
@@ -217,19 +226,21 @@ def _window_blocks(n_frames: int, w: int, rows, block: int | None = None):
         yield t0, t1, sums
 
 
-def _masked_block(valid: np.ndarray, t0: int, t1: int, w: int) -> np.ndarray:
-    """``window_has_masked(valid, w)[t0:t1]`` from the rows the windows reach."""
+def window_has_masked_block(valid: np.ndarray, t0: int, t1: int, w: int) -> np.ndarray:
+    """``window_has_masked(valid, w)[t0:t1]``, computed from the rows those windows reach
+    only (for block-wise loops)."""
     n_frames, h = valid.shape[0], w // 2
     f0, f1 = max(0, t0 - h), min(n_frames, t1 + h)
-    return _masked_rows(valid[f0:f1], f0, t0, t1, w, n_frames)
+    return window_has_masked_rows(valid[f0:f1], f0, t0, t1, w, n_frames)
 
 
-def _masked_rows(
+def window_has_masked_rows(
     valid_rows: np.ndarray, f0: int, t0: int, t1: int, w: int, n_frames: int
 ) -> np.ndarray:
-    """As :func:`_masked_block` from ``valid[f0:f1]`` only (``f0, f1`` the rows the windows
-    of frames ``t0 … t1-1`` reach)."""
-    lo, hi, *_ = _window(n_frames, w)
+    """As :func:`window_has_masked_block`, given only ``valid_rows = valid[f0:f1]`` (``f0, f1``
+    the rows the windows of frames ``t0 … t1-1`` reach) and the stream's ``n_frames``: for a
+    mask that is itself computed block by block (e.g. the AND of two entities' masks)."""
+    lo, hi, *_ = centred_window(n_frames, w)
     c = np.zeros((valid_rows.shape[0] + 1,) + valid_rows.shape[1:], dtype=np.int32)
     np.cumsum(~valid_rows, axis=0, out=c[1:])
     return c[hi[t0:t1] - f0] > c[lo[t0:t1] - f0]
@@ -244,7 +255,7 @@ def window_sum(x: np.ndarray, w: int) -> np.ndarray:
     def rows(f0: int, f1: int) -> np.ndarray:
         return np.array(x[f0:f1], dtype=out.dtype)
 
-    for t0, t1, sums in _window_blocks(x.shape[0], w, rows):
+    for t0, t1, sums in window_sum_blocks(x.shape[0], w, rows):
         out[t0:t1] = sums
     return out
 
@@ -255,7 +266,7 @@ def window_has_masked(valid: np.ndarray, w: int) -> np.ndarray:
     out = np.empty(valid.shape, dtype=bool)
     for t0 in range(0, valid.shape[0], _BLOCK_FRAMES):
         t1 = min(valid.shape[0], t0 + _BLOCK_FRAMES)
-        out[t0:t1] = _masked_block(valid, t0, t1, w)
+        out[t0:t1] = window_has_masked_block(valid, t0, t1, w)
     return out
 
 
@@ -286,16 +297,16 @@ def smooth(
     w = check_window("smoothing_frames", smoothing_frames)
     x = np.asarray(x, dtype=np.float64)
     valid = _valid_for(x, valid, "smooth")
-    n = _window(x.shape[0], w)[2]
+    n = centred_window(x.shape[0], w)[2]
     out = np.empty(x.shape)
     ext = (1,) * (x.ndim - valid.ndim)
 
     def rows(f0: int, f1: int) -> np.ndarray:
         return _clean(x[f0:f1], valid[f0:f1])
 
-    for t0, t1, sums in _window_blocks(x.shape[0], w, rows):
-        sums /= _bshape(n[t0:t1], x.ndim)
-        masked = _masked_block(valid, t0, t1, w)
+    for t0, t1, sums in window_sum_blocks(x.shape[0], w, rows):
+        sums /= per_frame(n[t0:t1], x.ndim)
+        masked = window_has_masked_block(valid, t0, t1, w)
         np.copyto(sums, np.nan, where=masked.reshape(masked.shape + ext))
         out[t0:t1] = sums
     return out
@@ -310,7 +321,7 @@ def smooth_channels(
     w = check_window("smoothing_frames", smoothing_frames)
     valid = np.asarray(valid, dtype=bool)
     n_frames = valid.shape[0]
-    n = _window(n_frames, w)[2]
+    n = centred_window(n_frames, w)[2]
     out = np.empty((n_frames, len(channels)) + valid.shape[1:])
 
     def rows(f0: int, f1: int) -> np.ndarray:
@@ -320,9 +331,9 @@ def smooth_channels(
         np.copyto(stack, 0.0, where=~valid[f0:f1, None])  # as np.where(valid, x, 0.0)
         return stack
 
-    for t0, t1, sums in _window_blocks(n_frames, w, rows):
-        sums /= _bshape(n[t0:t1], sums.ndim)
-        np.copyto(sums, np.nan, where=_masked_block(valid, t0, t1, w)[:, None])
+    for t0, t1, sums in window_sum_blocks(n_frames, w, rows):
+        sums /= per_frame(n[t0:t1], sums.ndim)
+        np.copyto(sums, np.nan, where=window_has_masked_block(valid, t0, t1, w)[:, None])
         out[t0:t1] = sums
     return out
 
@@ -356,7 +367,7 @@ def rate_of_change(
     fps = check_rate(frame_rate_hz)
     x = np.asarray(x, dtype=np.float64)
     valid = _valid_for(x, valid, "rate_of_change")
-    _, _, _, alpha, beta, t = _window(x.shape[0], w)
+    _, _, _, alpha, beta, t = centred_window(x.shape[0], w)
     return _slope(x, valid, w, fps, alpha, beta, t)
 
 
@@ -371,16 +382,16 @@ def _slope(x, valid, w, fps, alpha, beta, t) -> np.ndarray:
         both = np.empty((f1 - f0, 2) + x.shape[1:])
         np.copyto(both[:, 0], x[f0:f1])
         np.copyto(both[:, 0], 0.0, where=~valid[f0:f1].reshape((f1 - f0,) + valid.shape[1:] + ext))
-        np.multiply(both[:, 0], _bshape(t[f0:f1], x.ndim), out=both[:, 1])
+        np.multiply(both[:, 0], per_frame(t[f0:f1], x.ndim), out=both[:, 1])
         return both
 
-    for t0, t1, sums in _window_blocks(x.shape[0], w, rows):
+    for t0, t1, sums in window_sum_blocks(x.shape[0], w, rows):
         sx, stx = sums[:, 0], sums[:, 1]  # sum of x_s, sum of s * x_s (absolute frame index s)
         ob = out[t0:t1]
-        np.multiply(stx, _bshape(a_fps[t0:t1], x.ndim), out=ob)
-        sx *= _bshape(b_fps[t0:t1], x.ndim)
+        np.multiply(stx, per_frame(a_fps[t0:t1], x.ndim), out=ob)
+        sx *= per_frame(b_fps[t0:t1], x.ndim)
         ob += sx
-        masked = _masked_block(valid, t0, t1, w)
+        masked = window_has_masked_block(valid, t0, t1, w)
         np.copyto(ob, np.nan, where=masked.reshape(masked.shape + ext))
     return out
 
@@ -515,9 +526,9 @@ def check_solids(a: Solid, b: Solid) -> None:
 def box_gap_squared(
     a: Solid, b: Solid, ia: np.ndarray, ib: np.ndarray, frames: slice = slice(None)
 ) -> np.ndarray:
-    """Squared gap between the boxes of each pair (radii ignored), no masking:
-    ``(n_frames, n_pairs)`` (of the frames ``frames`` only, if given). One contiguous gather
-    per axis."""
+    """The squared :func:`gap` of the boxes of each pair (radii ignored: for balls, that of
+    their centres), no masking: ``(n_frames, n_pairs)`` (of the frames ``frames`` only, if
+    given). One contiguous gather per axis."""
     lo_a, hi_a, _ = solid_extent(a)
     lo_b, hi_b, _ = solid_extent(b)
     lo_a, hi_a, lo_b, hi_b = lo_a[frames], hi_a[frames], lo_b[frames], hi_b[frames]
@@ -537,8 +548,8 @@ def box_gap_squared(
 def gap_unmasked(
     a: Solid, b: Solid, ia: np.ndarray, ib: np.ndarray, frames: slice = slice(None)
 ) -> np.ndarray:
-    """Gap of each pair, no masking: ``max(box_gap - r_a - r_b, 0)``; exact for any mix of
-    Points, Boxes and Balls (of the frames ``frames`` only, if given)."""
+    """:func:`gap` of each pair without masking (of the frames ``frames`` only, if given):
+    masked samples hold whatever their coordinates give."""
     out = np.sqrt(box_gap_squared(a, b, ia, ib, frames))
     r_a, r_b = solid_extent(a)[2], solid_extent(b)[2]
     if r_a is not None or r_b is not None:
@@ -562,7 +573,17 @@ def gap(a: Solid, pairs: np.ndarray, *, b: Solid | None = None) -> np.ndarray:
     points, 0 when they touch or overlap.
 
     Each entity is a box (a point is a box of zero extent) dilated by a radius (0 but for
-    balls), so the gap is ``max(box_gap - r_a - r_b, 0)``, exact for any mix of kinds.
+    balls), so the gap is ``max(box_gap - r_a - r_b, 0)``, exact for any mix of kinds;
+    ``box_gap`` is the distance between the boxes, ``sqrt(sum over the axes of
+    max(lo_b - hi_a, lo_a - hi_b, 0)²)`` (:func:`box_gap_squared`). This is the gap of every
+    calculus (RCC-8 ``dc``, contact, QDC distance, the motion relations).
+
+    >>> import numpy as np
+    >>> from kg.grounding.geometry import Boxes
+    >>> lo, hi = np.array([[[0.0, 0], [3, 4]]]), np.array([[[1.0, 1], [4, 5]]])
+    >>> b = Boxes(lo, hi, np.ones((1, 2), bool))
+    >>> float(gap(b, np.array([[0, 1]]))[0, 0])  # from corner (1, 1) to corner (3, 4): √13
+    3.605551275463989
 
     Parameters
     ----------

@@ -49,7 +49,14 @@ from collections.abc import Callable
 import numpy as np
 
 from kg.base.vocab import QS
-from kg.grounding.geometry import OrientedPoints, check_index, check_kind, gather, nan_count
+from kg.grounding.geometry import (
+    OrientedPoints,
+    check_index,
+    check_kind,
+    check_nonneg,
+    gather,
+    nan_count,
+)
 from kg.grounding.series import RelationSeries
 from kg.grounding.vocabulary import UNKNOWN, Calculus
 from kg.grounding.vocabulary import opra as _opra_calculus
@@ -74,13 +81,6 @@ def _check_m(m: int) -> int:
     return int(m)
 
 
-def _check_nonneg(name: str, value: float) -> float:
-    value = float(value)
-    if not value >= 0:
-        raise ValueError(f"{name} must be >= 0, got {value}")
-    return value
-
-
 def n_relations(granularity: int) -> int:
     """Number of base relations of OPRA_m: 4m·4m + 4m."""
     m = _check_m(granularity)
@@ -100,7 +100,7 @@ def sector(
     equal-position relation is exact even where an angle lies at the tolerance boundary.
     """
     m = _check_m(granularity)
-    tol = _check_nonneg("angle_tolerance_rad", angle_tolerance_rad)
+    tol = check_nonneg("angle_tolerance_rad", angle_tolerance_rad)
     angle = np.asarray(angle, dtype=np.float64)
     step = np.pi / m
     k = np.abs(angle)
@@ -161,7 +161,7 @@ def relate(
         either sample is masked. See :func:`decode`.
     """
     m = _check_m(granularity)
-    tol_p = _check_nonneg("same_position_tolerance_m", same_position_tolerance_m)
+    tol_p = check_nonneg("same_position_tolerance_m", same_position_tolerance_m)
     check_kind(points, (OrientedPoints,), "points")
     pairs = _pairs(pairs, points.xy.shape[1])
     a, b = pairs[:, 0], pairs[:, 1]

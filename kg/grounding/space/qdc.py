@@ -29,10 +29,9 @@ relation is itself.
 The converse swaps smaller and larger and keeps equi.
 
 Entities are ``Points``, ``Boxes`` or ``Balls``; ``pairs[:, 0]`` indexes the first collection and
-``pairs[:, 1]`` the second (``b``, by default the same collection). The gap between any two of
-them is exact: each is a box (a point is a box of zero extent) dilated by a radius (0 but for
-balls), so the gap is ``max(box_gap - r_a - r_b, 0)`` (:func:`kg.grounding.space.kinematics.gap`,
-re-exported here with ``size`` and ``characteristic_length``). Masked samples give ``UNKNOWN``.
+``pairs[:, 1]`` the second (``b``, by default the same collection). The distance is the gap of
+:func:`kg.grounding.space.kinematics.gap`, exact for any mix of them (re-exported here with
+``size`` and ``characteristic_length``). Masked samples give ``UNKNOWN``.
 :func:`relate_distance_series` and :func:`relate_size_series` give the codes as a
 :class:`~kg.grounding.series.RelationSeries`.
 
@@ -45,9 +44,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from kg.grounding.geometry import Balls, Boxes, Points, check_index, gather, nan_count
+from kg.grounding.geometry import check_index, check_nonneg, gather, nan_count
 from kg.grounding.series import RelationSeries
 from kg.grounding.space.kinematics import (
+    Solid,
     box_gap_squared,
     characteristic_length,
     check_solids,
@@ -89,18 +89,9 @@ DEFAULT_NEAR_FACTOR = 1.0
 #: Default relative tolerance within which two sizes are equal.
 DEFAULT_EQUAL_SIZE_RATIO = 0.1
 
-Entities = Points | Boxes | Balls
-
-
-def _check_nonneg(name: str, value: float) -> float:
-    value = float(value)
-    if not value >= 0:  # also rejects NaN
-        raise ValueError(f"{name} must be >= 0, got {value}")
-    return value
-
 
 def _check_thresholds(lo_name: str, lo: float, hi_name: str, hi: float) -> tuple[float, float]:
-    lo, hi = _check_nonneg(lo_name, lo), _check_nonneg(hi_name, hi)
+    lo, hi = check_nonneg(lo_name, lo), check_nonneg(hi_name, hi)
     if lo > hi:
         raise ValueError(f"{lo_name} ({lo}) must be <= {hi_name} ({hi})")
     return lo, hi
@@ -138,10 +129,10 @@ def distance_codes(
 
 
 def relate_distance(
-    a: Entities,
+    a: Solid,
     pairs: np.ndarray,
     *,
-    b: Entities | None = None,
+    b: Solid | None = None,
     adjacent_m: float = DEFAULT_ADJACENT_M,
     near_m: float = DEFAULT_NEAR_M,
     relative_to_size: bool = False,
@@ -223,7 +214,7 @@ def size_codes(
 ) -> np.ndarray:
     """QDC size codes comparing ``size_a`` with ``size_b`` (same shape): equi if
     ``|a - b| <= equal_size_ratio · max(a, b)``, else smaller or larger; ``UNKNOWN`` for NaN."""
-    ratio = _check_nonneg("equal_size_ratio", equal_size_ratio)
+    ratio = check_nonneg("equal_size_ratio", equal_size_ratio)
     size_a, size_b = np.asarray(size_a), np.asarray(size_b)
     diff = size_a - size_b
     tol = np.maximum(size_a, size_b)
@@ -236,10 +227,10 @@ def size_codes(
 
 
 def relate_size(
-    a: Entities,
+    a: Solid,
     pairs: np.ndarray,
     *,
-    b: Entities | None = None,
+    b: Solid | None = None,
     equal_size_ratio: float = DEFAULT_EQUAL_SIZE_RATIO,
 ) -> np.ndarray:
     """QDC size relation of each pair at each frame (Gerevini & Renz 2002).
@@ -260,7 +251,7 @@ def relate_size(
     b = a if b is None else b
     check_solids(a, b)
     ia, ib = check_index(pairs, (a.n_entities, b.n_entities))
-    _check_nonneg("equal_size_ratio", equal_size_ratio)
+    check_nonneg("equal_size_ratio", equal_size_ratio)
     size_a, size_b = size(a), size(b)
     out = np.empty((a.valid.shape[0], ia.size), dtype=np.int8)
     for f in _frame_blocks(out.shape[0], ia.size):  # the temporaries of a block stay in cache
@@ -308,7 +299,7 @@ __all__ = [
 
 
 def relate_distance_series(
-    a: Entities, pairs: np.ndarray, *, b: Entities | None = None, **thresholds
+    a: Solid, pairs: np.ndarray, *, b: Solid | None = None, **thresholds
 ) -> RelationSeries:
     """:func:`relate_distance` as a :class:`~kg.grounding.series.RelationSeries`
     (``calculus = vocabulary.qdc_distance()``); keywords as :func:`relate_distance`."""
@@ -318,10 +309,10 @@ def relate_distance_series(
 
 
 def relate_size_series(
-    a: Entities,
+    a: Solid,
     pairs: np.ndarray,
     *,
-    b: Entities | None = None,
+    b: Solid | None = None,
     equal_size_ratio: float = DEFAULT_EQUAL_SIZE_RATIO,
 ) -> RelationSeries:
     """:func:`relate_size` as a :class:`~kg.grounding.series.RelationSeries`

@@ -24,10 +24,10 @@ Sensed regions never touch exactly, so each RCC-8 condition is read "up to *t*".
 (x, y) the relation is the **first** of these that applies (the order makes the eight cases
 jointly exhaustive and pairwise disjoint for every *t*):
 
-1. ``dc``    gap(x, y) > t. The gap is the Euclidean distance between the closest points, exactly
-   as :func:`kg.grounding.space.distance.box_gap`, so ``derived(codes, QS.Contact)`` equals
-   :func:`kg.grounding.space.distance.contact` for boxes (up to rounding at the
-   threshold).
+1. ``dc``    gap(x, y) > t, the gap being the Euclidean distance between the closest points
+   (:func:`kg.grounding.space.kinematics.gap` for points, boxes and balls), so
+   ``derived(codes, QS.Contact)`` equals :func:`kg.grounding.space.distance.contact` of that
+   gap for boxes (up to rounding at the threshold).
 2. ``eq``    x ⊆ₜ y and y ⊆ₜ x.
 3. ``tpp`` / ``ntpp``   x ⊆ₜ y (and not y ⊆ₜ x): ``tpp`` if margin(x, y) ≤ t, else ``ntpp``.
 4. ``tppi`` / ``ntppi`` y ⊆ₜ x (and not x ⊆ₜ y), likewise with margin(y, x).
@@ -73,14 +73,22 @@ The composition table holds for regions; with degenerate ones or with ``t > 0`` 
 
 Polygons (``Polylines`` with ``closed=True``, simple, non-zero area) go through shapely 2 in
 :mod:`kg.grounding.space.rcc_polygons`; a self-intersecting or zero-area polygon raises
-:class:`~kg.grounding.geometry.GeometryError` naming the entity and frame.
+:class:`~kg.grounding.geometry.GeometryError` naming the entity and frame. The codes, the
+converse and the argument checks both modules use are :mod:`kg.grounding.space.rcc_codes`.
+
+>>> import numpy as np
+>>> from kg.grounding.geometry import Boxes
+>>> lo = np.array([[[0.0, 0.0], [0.2, 0.2], [1.0, 0.0]]])
+>>> hi = np.array([[[1.0, 1.0], [0.5, 0.5], [2.0, 1.0]]])
+>>> boxes = Boxes(lo, hi, np.ones((1, 3), bool))
+>>> codes = relate_boxes(boxes, boxes, np.array([[1, 0], [0, 2], [1, 2]]))
+>>> [rcc8().short_names[c] for c in codes[0]]
+['ntpp', 'ec', 'dc']
 """
 
 from __future__ import annotations
 
-import json
 from functools import cache
-from importlib import resources as _resources
 
 import numpy as np
 from rdflib import URIRef
@@ -93,13 +101,28 @@ from kg.grounding.geometry import (
     GeometryError,
     Points,
     Polylines,
-    check_index,
     check_kind,
     nan_count,
 )
 from kg.grounding.series import RelationSeries
+from kg.grounding.space import rcc_polygons
 from kg.grounding.space.distance import DEFAULT_CONTACT_TOLERANCE_M
-from kg.grounding.vocabulary import UNKNOWN, _qs_graph, members, rcc5, rcc8
+from kg.grounding.space.rcc_codes import (
+    DC,
+    EC,
+    EQ,
+    NTPP,
+    NTPPI,
+    PO,
+    TPP,
+    TPPI,
+    check_frames,
+    check_pairs,
+    code_lookup,
+    composition_data,
+    converse_rcc8,
+)
+from kg.grounding.vocabulary import UNKNOWN, members, qs_graph, rcc5, rcc8
 
 __all__ = [
     "DC",
@@ -129,14 +152,6 @@ __all__ = [
 ]
 
 _R8 = rcc8()
-DC = _R8.code("dc")
-EC = _R8.code("ec")
-PO = _R8.code("po")
-EQ = _R8.code("eq")
-TPP = _R8.code("tpp")
-NTPP = _R8.code("ntpp")
-TPPI = _R8.code("tppi")
-NTPPI = _R8.code("ntppi")
 
 #: The derived RCC relations :func:`derived` and :func:`derived_series` are made for (each an
 #: ``owl:unionOf`` of RCC-8 base relations in the ontology; any such class works).
@@ -161,18 +176,6 @@ def _check_tolerance(tol: float) -> float:
     if not (tol >= 0 and np.isfinite(tol)):
         raise ValueError(f"contact_tolerance_m must be finite and >= 0, got {tol}")
     return tol
-
-
-def _check_pairs(pairs, n_a: int, n_b: int) -> tuple[np.ndarray, np.ndarray]:
-    i, j = check_index(pairs, (n_a, n_b), "pairs")
-    return i, j
-
-
-def _check_frames(a_frames: int, b_frames: int) -> None:
-    if a_frames != b_frames:
-        raise GeometryError(
-            f"time axes differ: a has {a_frames} frames and b has {b_frames}; they must be the same"
-        )
 
 
 def _frame_chunks(n_frames: int, n_pairs: int):
@@ -281,10 +284,10 @@ def relate_boxes(
     tol = _check_tolerance(contact_tolerance_m)
     check_kind(a, (Boxes,), "a")
     check_kind(b, (Boxes,), "b")
-    _check_frames(a.lo.shape[0], b.lo.shape[0])
+    check_frames(a.lo.shape[0], b.lo.shape[0])
     if a.dim != b.dim:
         raise GeometryError(f"dimensions differ: boxes a are {a.dim}D and b {b.dim}D")
-    i, j = _check_pairs(pairs, a.lo.shape[1], b.lo.shape[1])
+    i, j = check_pairs(pairs, a.lo.shape[1], b.lo.shape[1])
     return _relate_box_arrays(a.lo, a.hi, a.valid, b.lo, b.hi, b.valid, i, j, tol)
 
 
@@ -332,10 +335,10 @@ def relate_balls(
     tol = _check_tolerance(contact_tolerance_m)
     check_kind(a, (Balls,), "a")
     check_kind(b, (Balls,), "b")
-    _check_frames(a.centre.shape[0], b.centre.shape[0])
+    check_frames(a.centre.shape[0], b.centre.shape[0])
     if a.dim != b.dim:
         raise GeometryError(f"dimensions differ: balls a are {a.dim}D and b {b.dim}D")
-    i, j = _check_pairs(pairs, a.centre.shape[1], b.centre.shape[1])
+    i, j = check_pairs(pairs, a.centre.shape[1], b.centre.shape[1])
     return _relate_ball_arrays(a.centre, a.radius, a.valid, b.centre, b.radius, b.valid, i, j, tol)
 
 
@@ -361,11 +364,10 @@ def relate_polygons(
         If a polygon used by a pair is open, self-intersecting or of zero area at a valid frame
         (the message names the entity and the frame).
     """
-    from kg.grounding.space.rcc_polygons import relate_polygons as _relate
-
     check_kind(a, (Polylines,), "a")
     check_kind(b, (Polylines,), "b")
-    return _relate(a, b, pairs, contact_tolerance_m=_check_tolerance(contact_tolerance_m))
+    tol = _check_tolerance(contact_tolerance_m)
+    return rcc_polygons.relate_polygons(a, b, pairs, contact_tolerance_m=tol)
 
 
 def relate_point_region(
@@ -385,26 +387,24 @@ def relate_point_region(
     check_kind(points, (Points,), "points")
     n_points = points.xyz.shape[1]
     if isinstance(regions, Boxes):
-        _check_frames(points.xyz.shape[0], regions.lo.shape[0])
+        check_frames(points.xyz.shape[0], regions.lo.shape[0])
         if points.dim != regions.dim:
             raise GeometryError(f"points of dimension {points.dim} against {regions.dim}D boxes")
-        i, j = _check_pairs(pairs, n_points, regions.lo.shape[1])
+        i, j = check_pairs(pairs, n_points, regions.lo.shape[1])
         return _relate_box_arrays(
             points.xyz, points.xyz, points.valid, regions.lo, regions.hi, regions.valid, i, j, tol
         )
     if isinstance(regions, Balls):
-        _check_frames(points.xyz.shape[0], regions.centre.shape[0])
+        check_frames(points.xyz.shape[0], regions.centre.shape[0])
         if points.dim != regions.dim:
             raise GeometryError(f"points of dimension {points.dim} against {regions.dim}D balls")
-        i, j = _check_pairs(pairs, n_points, regions.centre.shape[1])
+        i, j = check_pairs(pairs, n_points, regions.centre.shape[1])
         zero = np.zeros(points.xyz.shape[:2])
         return _relate_ball_arrays(
             points.xyz, zero, points.valid, regions.centre, regions.radius, regions.valid, i, j, tol
         )
     if isinstance(regions, Polylines):
-        from kg.grounding.space.rcc_polygons import relate_point_polygon
-
-        return relate_point_polygon(points, regions, pairs, contact_tolerance_m=tol)
+        return rcc_polygons.relate_point_polygon(points, regions, pairs, contact_tolerance_m=tol)
     raise TypeError(f"regions must be Boxes, Balls or Polylines, got {type(regions).__name__}")
 
 
@@ -430,7 +430,7 @@ def relate_series(
     """
     kw = {"contact_tolerance_m": contact_tolerance_m}
     regions = (Boxes, Balls, Polylines)
-    i, j = _check_pairs(pairs, _n_entities(a, "a"), _n_entities(b, "b"))
+    i, j = check_pairs(pairs, _n_entities(a, "a"), _n_entities(b, "b"))
     ij = np.stack([i, j], axis=1)
     if isinstance(a, Boxes) and isinstance(b, Boxes):
         codes = relate_boxes(a, b, ij, **kw)
@@ -439,7 +439,7 @@ def relate_series(
     elif isinstance(a, Polylines) and isinstance(b, Polylines):
         codes = relate_polygons(a, b, ij, **kw)
     elif isinstance(a, Points) and isinstance(b, Points):
-        _check_frames(a.n_frames, b.n_frames)
+        check_frames(a.n_frames, b.n_frames)
         if a.dim != b.dim:
             raise GeometryError(f"points of dimension {a.dim} against points of {b.dim}")
         tol = _check_tolerance(contact_tolerance_m)
@@ -466,14 +466,9 @@ def _n_entities(e, name: str) -> int:
 # --------------------------------------------------------------------------------------------
 
 
-def _lookup(table) -> np.ndarray:
-    """Append UNKNOWN so that ``lut[codes]`` maps code -1 (the last entry) to UNKNOWN."""
-    return np.append(np.asarray(table, dtype=np.int8), np.int8(UNKNOWN))
-
-
 @cache
 def _rcc8_to_rcc5() -> np.ndarray:
-    graph, r5 = _qs_graph(), rcc5()
+    graph, r5 = qs_graph(), rcc5()
     table = []
     for iri in _R8.relations:
         supers = [str(s) for s in graph.objects(URIRef(iri), RDFS.subClassOf)]
@@ -484,7 +479,7 @@ def _rcc8_to_rcc5() -> np.ndarray:
                 "relations, expected exactly one"
             )
         table.append(hits[0])
-    return _lookup(table)
+    return code_lookup(table)
 
 
 def to_rcc5(codes) -> np.ndarray:
@@ -507,7 +502,7 @@ def derived(codes, relation_iri: str) -> np.ndarray:
     int8 array of the shape of ``codes``: 1 holds, 0 does not hold, -1 unknown.
     """
     codes_in = members(_R8, str(relation_iri))
-    return _lookup([1 if c in codes_in else 0 for c in range(len(_R8))])[
+    return code_lookup([1 if c in codes_in else 0 for c in range(len(_R8))])[
         np.asarray(codes, dtype=np.int64)
     ]
 
@@ -518,30 +513,10 @@ def derived(codes, relation_iri: str) -> np.ndarray:
 
 
 @cache
-def _table_data() -> dict:
-    text = _resources.files("kg.grounding").joinpath("data", "rcc8_composition.json").read_text()
-    data = json.loads(text)
-    if sorted(data["relations"]) != sorted(_R8.short_names):
-        raise ValueError("data/rcc8_composition.json: relations differ from qs:RCC8Fluent's")
-    return data
-
-
-@cache
-def _converse8() -> np.ndarray:
-    conv = _table_data()["converse"]
-    return _lookup([_R8.code(conv[s]) for s in _R8.short_names])
-
-
-@cache
 def _converse5() -> np.ndarray:
     r5 = rcc5()
-    conv = _table_data()["rcc5_converse"]
-    return _lookup([r5.code(conv[s]) for s in r5.short_names])
-
-
-def converse_rcc8(codes) -> np.ndarray:
-    """RCC-8 codes of ``R(y, x)`` from those of ``R(x, y)`` (tpp ↔ tppi, ntpp ↔ ntppi)."""
-    return _converse8()[np.asarray(codes, dtype=np.int64)]
+    conv = composition_data()["rcc5_converse"]
+    return code_lookup([r5.code(conv[s]) for s in r5.short_names])
 
 
 def converse_rcc5(codes) -> np.ndarray:
@@ -552,7 +527,7 @@ def converse_rcc5(codes) -> np.ndarray:
 @cache
 def composition_table() -> np.ndarray:
     """(8, 8) uint8 bit masks: bit r3 of ``[r1, r2]`` is set iff r3 ∈ r1 ∘ r2 (RCC-8 codes)."""
-    comp = _table_data()["composition"]
+    comp = composition_data()["composition"]
     table = np.zeros((len(_R8), len(_R8)), dtype=np.uint8)
     for s1 in _R8.short_names:
         for s2 in _R8.short_names:

@@ -1,10 +1,11 @@
 """RCC-8 of simple polygons and of points against polygons, with shapely 2.
 
 The rules and the tolerance are those of :mod:`kg.grounding.space.rcc` (see its docstring); this
-module
-holds only the polygon path. All work is vectorised over the flattened (frames × pairs) arrays of
-shapely geometries: one geometry is built per (frame, entity), never per pair, and the grown
-(``buffer(+t)``) polygons and boundaries are built once per (frame, entity) too.
+module holds only the polygon path (the polygons are built and validated by
+:func:`kg.grounding.geometry.polygons_of` and :func:`kg.grounding.geometry.check_polygons`). All
+work is vectorised over the flattened (frames × pairs) arrays of shapely geometries: one geometry
+is built per (frame, entity), never per pair, and the grown (``buffer(+t)``) polygons and
+boundaries are built once per (frame, entity) too.
 
 Exact converse: GEOS need not give bit-identical answers for ``f(x, y)`` and ``f(y, x)`` of the
 symmetric tests (distance, intersection). Each pair is therefore evaluated with its two
@@ -18,79 +19,38 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from kg.grounding.geometry import GeometryError, Points, Polylines
-from kg.grounding.space import rcc
+from kg.grounding.geometry import (
+    GeometryError,
+    Points,
+    Polylines,
+    check_polygons,
+    polygons_of,
+)
+from kg.grounding.space.rcc_codes import (
+    DC,
+    EC,
+    EQ,
+    NTPP,
+    NTPPI,
+    PO,
+    TPP,
+    TPPI,
+    check_frames,
+    check_pairs,
+    converse_rcc8,
+)
+from kg.grounding.vocabulary import UNKNOWN
+
+__all__ = ["relate_point_polygon", "relate_polygons"]
 
 _MITRE = "mitre"
 _ROW_CHUNK = 1 << 15
 
+#: Margin (m) of the exact bounding-box shortcut: a box gap must exceed the tolerance by this
+#: much before numpy decides "dc" for what shapely would (far above the rounding of either).
+_EPS_M = 1e-9
 
-def _name(p: Polylines, entity: int) -> str:
-    return repr(p.names[entity]) if p.names and entity < len(p.names) else f"#{entity}"
-
-
-#: Relative margin of the exact shortcuts: a strict turn must exceed this fraction of the
-#: product of the two edge lengths, a box gap the tolerance by this many metres, before numpy
-#: decides what shapely would (far above the rounding of either).
-_EPS = 1e-9
-
-
-def _simple_convex(v: np.ndarray) -> np.ndarray:
-    """True where the polygon (…, n, 2), n = 3 or 4, is strictly convex (every turn strictly
-    the same way, no zero edge): then it is simple and of non-zero area, so shapely's
-    ``is_valid`` and ``area > 0`` need not be asked. False means "ask shapely"."""
-    n = v.shape[-2]
-    nxt = list(range(1, n)) + [0]  # vertex k+1 (a roll by -1), one vertex at a time
-    e = [v[..., nxt[k], :] - v[..., k, :] for k in range(n)]
-    left = right = None
-    with np.errstate(invalid="ignore"):
-        for k in range(n):
-            ek, fk = e[k], e[nxt[k]]
-            turn = ek[..., 0] * fk[..., 1] - ek[..., 1] * fk[..., 0]
-            margin = _EPS * (np.hypot(ek[..., 0], ek[..., 1]) * np.hypot(fk[..., 0], fk[..., 1]))
-            lk, rk = turn > margin, turn < -margin
-            left = lk if left is None else left & lk
-            right = rk if right is None else right & rk
-    return left | right
-
-
-def check_polygons(p: Polylines, entities: np.ndarray) -> None:
-    """The checks of :func:`polygons_of` without keeping the polygons: GeometryError for an
-    open polyline or an invalid polygon at a valid sample (the same first offender). Strictly
-    convex triangles and quadrilaterals are accepted by numpy; the rest go to shapely."""
-    if not p.closed:
-        raise GeometryError("Polylines: open polylines are not regions; RCC-8 needs closed=True")
-    for count in np.unique(p.counts[entities]):
-        cols = np.flatnonzero(p.counts[entities] == count)
-        ents = entities[cols]
-        ok = p.valid[:, ents]
-        v = p.vertices[:, ents, :count]
-        if count <= 4:
-            ask = np.empty(ok.shape, dtype=bool)
-            step = max(1, _FRAME_CHUNK_VALUES // max(1, ents.size))
-            for f0 in range(0, ok.shape[0], step):  # in blocks of frames: cache-sized
-                f = slice(f0, f0 + step)
-                np.logical_and(ok[f], ~_simple_convex(v[f]), out=ask[f])
-        else:
-            ask = ok
-        if not ask.any():
-            continue
-        f_idx, c_idx = np.nonzero(ask)
-        polys = shapely.polygons(v[f_idx, c_idx])
-        bad = ~(shapely.is_valid(polys) & (shapely.area(polys) > 0))
-        if bad.any():
-            k = int(np.flatnonzero(bad)[0])
-            frame, c = int(f_idx[k]), int(c_idx[k])
-            reason = shapely.is_valid_reason(polys[k])
-            if shapely.is_valid(polys[k]):
-                reason = "zero area"
-            raise GeometryError(
-                f"Polylines: polygon entity {_name(p, int(ents[c]))} is not a simple polygon "
-                f"of non-zero area at frame {frame} ({reason})"
-            )
-
-
-#: (frames × pairs or entities) values per block of frames in the numpy parts.
+#: (frames × pairs) values per block of frames in the numpy parts.
 _FRAME_CHUNK_VALUES = 1 << 14
 
 
@@ -113,38 +73,6 @@ def _bounds(
         lo = np.where(used[None, :, :, None], v, np.inf).min(axis=2)
         hi = np.where(used[None, :, :, None], v, -np.inf).max(axis=2)
     return lo, hi
-
-
-def polygons_of(p: Polylines, entities: np.ndarray) -> np.ndarray:
-    """Shapely polygons (n_frames, len(entities)); masked samples get a placeholder.
-
-    Raises GeometryError for an open polyline or an invalid (self-intersecting, zero-area)
-    polygon at a valid sample.
-    """
-    if not p.closed:
-        raise GeometryError("Polylines: open polylines are not regions; RCC-8 needs closed=True")
-    n_frames = p.vertices.shape[0]
-    out = np.empty((n_frames, entities.size), dtype=object)
-    for count in np.unique(p.counts[entities]):
-        cols = np.flatnonzero(p.counts[entities] == count)
-        ents = entities[cols]
-        v = p.vertices[:, ents, :count].copy()
-        ok = p.valid[:, ents]
-        angle = 2 * np.pi * np.arange(count) / count
-        v[~ok] = np.stack([np.cos(angle), np.sin(angle)], axis=1)  # placeholder, never used
-        polys = shapely.polygons(v)
-        bad = ok & ~(shapely.is_valid(polys) & (shapely.area(polys) > 0))
-        if bad.any():
-            frame, c = np.argwhere(bad)[0]
-            reason = shapely.is_valid_reason(polys[frame, c])
-            if shapely.is_valid(polys[frame, c]):
-                reason = "zero area"
-            raise GeometryError(
-                f"Polylines: polygon entity {_name(p, int(ents[c]))} is not a simple polygon "
-                f"of non-zero area at frame {frame} ({reason})"
-            )
-        out[:, cols] = polys
-    return out
 
 
 def _first_is_smaller(va, ca, vb, cb) -> np.ndarray:
@@ -170,7 +98,7 @@ def _relate_geoms(x, y, bx, by, tol: float) -> np.ndarray:
     bx, by: x and y grown by tol (mitred), or x and y themselves when tol == 0.
     """
     n = x.size
-    code = np.full(n, rcc.DC, dtype=np.int8)
+    code = np.full(n, DC, dtype=np.int8)
     near = shapely.intersects(x, y) if tol == 0 else shapely.dwithin(x, y, tol)
     idx = np.flatnonzero(near)
     if idx.size == 0:
@@ -182,18 +110,18 @@ def _relate_geoms(x, y, bx, by, tol: float) -> np.ndarray:
         boundary = shapely.boundary(h)
         return shapely.intersects(g, boundary) if tol == 0 else shapely.dwithin(g, boundary, tol)
 
-    sub = np.full(idx.size, rcc.EC, dtype=np.int8)
+    sub = np.full(idx.size, EC, dtype=np.int8)
     both = x_in_y & y_in_x
     pp = x_in_y & ~y_in_x
     ppi = y_in_x & ~x_in_y
     rest = ~(x_in_y | y_in_x)
-    sub[both] = rcc.EQ
+    sub[both] = EQ
     if pp.any():
         k = idx[pp]
-        sub[pp] = np.where(touches_boundary(x[k], y[k]), rcc.TPP, rcc.NTPP)
+        sub[pp] = np.where(touches_boundary(x[k], y[k]), TPP, NTPP)
     if ppi.any():
         k = idx[ppi]
-        sub[ppi] = np.where(touches_boundary(y[k], x[k]), rcc.TPPI, rcc.NTPPI)
+        sub[ppi] = np.where(touches_boundary(y[k], x[k]), TPPI, NTPPI)
     if rest.any():
         k = idx[rest]
         if tol == 0:
@@ -201,18 +129,20 @@ def _relate_geoms(x, y, bx, by, tol: float) -> np.ndarray:
         else:
             core = shapely.buffer(shapely.intersection(x[k], y[k]), -tol / 2, join_style=_MITRE)
             po = ~shapely.is_empty(core)
-        sub[rest] = np.where(po, rcc.PO, rcc.EC)
+        sub[rest] = np.where(po, PO, EC)
     code[idx] = sub
     return code
 
 
 def relate_polygons(a: Polylines, b: Polylines, pairs, *, contact_tolerance_m: float) -> np.ndarray:
-    """See :func:`kg.grounding.space.rcc.relate_polygons`."""
+    """RCC-8 codes ``(n_frames, n_pairs)`` of simple polygons (the rules of the module
+    docstring); see :func:`kg.grounding.space.rcc.relate_polygons`, which checks the arguments
+    and calls this with a checked tolerance."""
     tol = float(contact_tolerance_m)
-    rcc._check_frames(a.vertices.shape[0], b.vertices.shape[0])
-    i, j = rcc._check_pairs(pairs, a.vertices.shape[1], b.vertices.shape[1])
+    check_frames(a.vertices.shape[0], b.vertices.shape[0])
+    i, j = check_pairs(pairs, a.vertices.shape[1], b.vertices.shape[1])
     n_frames = a.vertices.shape[0]
-    out = np.full((n_frames, i.size), rcc.UNKNOWN, dtype=np.int8)
+    out = np.full((n_frames, i.size), UNKNOWN, dtype=np.int8)
     if i.size == 0 or n_frames == 0:
         return out
     ea, ia = np.unique(i, return_inverse=True)
@@ -235,8 +165,8 @@ def relate_polygons(a: Polylines, b: Polylines, pairs, *, contact_tolerance_m: f
             sep *= sep
             gap2 += sep
         known = a.valid[f][:, i] & b.valid[f][:, j]
-        far = gap2 > (tol + _EPS) ** 2
-        out[f][known & far] = rcc.DC
+        far = gap2 > (tol + _EPS_M) ** 2
+        out[f][known & far] = DC
         np.logical_and(known, ~far, out=ask[f])
     f_idx, p_idx = np.nonzero(ask)  # the rows shapely decides
     if f_idx.size == 0:
@@ -312,7 +242,7 @@ def _relate_rows(a, b, f, ei, ej, ga: _Samples, gb: _Samples, r, width, tol) -> 
     codes = _relate_geoms(
         np.where(s, y, x), np.where(s, x, y), np.where(s, by, bx), np.where(s, bx, by), tol
     )
-    return np.where(s, rcc.converse_rcc8(codes), codes)
+    return np.where(s, converse_rcc8(codes), codes)
 
 
 def _padded_rows(p: Polylines, f: np.ndarray, e: np.ndarray, width: int) -> np.ndarray:
@@ -333,10 +263,10 @@ def relate_point_polygon(
     tol = float(contact_tolerance_m)
     if points.dim != 2:
         raise GeometryError(f"points against polygons must be 2D, got dimension {points.dim}")
-    rcc._check_frames(points.xyz.shape[0], polygons.vertices.shape[0])
-    i, j = rcc._check_pairs(pairs, points.xyz.shape[1], polygons.vertices.shape[1])
+    check_frames(points.xyz.shape[0], polygons.vertices.shape[0])
+    i, j = check_pairs(pairs, points.xyz.shape[1], polygons.vertices.shape[1])
     n_frames = points.xyz.shape[0]
-    out = np.full((n_frames, i.size), rcc.UNKNOWN, dtype=np.int8)
+    out = np.full((n_frames, i.size), UNKNOWN, dtype=np.int8)
     if i.size == 0 or n_frames == 0:
         return out
     eb, ib = np.unique(j, return_inverse=True)
@@ -357,8 +287,8 @@ def relate_point_polygon(
     v = polygons.vertices[f_idx, j[p_idx]]
     used = np.arange(v.shape[1])[None, :] < polygons.counts[j[p_idx]][:, None]
     far = np.where(used, np.max(np.abs(v - xy[:, None, :]), axis=2), 0.0).max(axis=1)
-    code = np.where(deep, rcc.NTPP, rcc.TPP)
-    code = np.where(far <= tol, rcc.EQ, code)
-    code = np.where(near, code, rcc.DC)
+    code = np.where(deep, NTPP, TPP)
+    code = np.where(far <= tol, EQ, code)
+    code = np.where(near, code, DC)
     out[f_idx, p_idx] = code
     return out

@@ -1,9 +1,9 @@
 """Allen's interval algebra: the thirteen relations between two time intervals (Allen 1983).
 
 The subject is the interval i = [b1, e1), the object j = [b2, e2). Intervals are **half-open**
-(``docs/ontology-conventions.md``); with exact integer frame bounds, ``meets`` is therefore
-``e1 == b2`` exactly, with neither gap nor shared frame. The base relations, in the order of
-``owl:disjointUnionOf`` of ``qs:AllenFluent`` (the order is the integer code, read from
+(the convention of :mod:`kg.base.intervals`); with exact integer frame bounds, ``meets`` is
+therefore ``e1 == b2`` exactly, with neither gap nor shared frame. The base relations, in the
+order of ``owl:disjointUnionOf`` of ``qs:AllenFluent`` (the order is the integer code, read from
 ``ontology/qs.ttl`` by :func:`kg.grounding.vocabulary.allen`), are defined as in ``qs.ttl``:
 
 ===  ===============  ==========================================================
@@ -46,8 +46,11 @@ decision table pairs every rule with its converse, so the converse law
 ``rel(j, i) = converse(rel(i, j))`` holds exactly for every tolerance and every input, and the
 result is exactly one relation per pair. With a tolerance, "equal" is not transitive, so the
 four endpoint comparisons may describe no real configuration; the precedence above (eq, s/si,
-f/fi, then b/bi, then m/mi) still yields one relation, and composition need not hold. ``+inf``
-is a valid end (an interval still open).
+f/fi, then b/bi, then m/mi) still yields one relation, and composition need not hold.
+
+**Open ends.** The unknown end of an open interval is given as the bound
+:data:`kg.base.intervals.OPEN`, which compares after every frame; infinite float bounds compare
+the same way.
 
 Example
 -------
@@ -72,9 +75,24 @@ from kg.grounding.series import RelationSeries
 from kg.grounding.vocabulary import UNKNOWN, allen
 
 __all__ = [
+    "AFTER",
+    "BEFORE",
     "CALCULUS",
+    "CONTAINS",
     "DEFAULT_TOLERANCE",
+    "DURING",
+    "EQUALS",
+    "FINISHED_BY",
+    "FINISHES",
+    "MEETS",
+    "MET_BY",
+    "OVERLAPPED_BY",
+    "OVERLAPS",
     "RELATION_IRIS",
+    "STARTED_BY",
+    "STARTS",
+    "allen_codes",
+    "check_tolerance",
     "composition",
     "composition_masks",
     "converse",
@@ -90,6 +108,8 @@ RELATION_IRIS: tuple[str, ...] = CALCULUS.relations
 DEFAULT_TOLERANCE = 0.0
 
 _C = CALCULUS.code
+#: The code of each base relation (its position in ``qs:AllenFluent``'s list, read from
+#: ``ontology/qs.ttl``), named after the relation; the one place other modules take them from.
 BEFORE, AFTER, MEETS, MET_BY = _C("b"), _C("bi"), _C("m"), _C("mi")
 OVERLAPS, OVERLAPPED_BY, STARTS, STARTED_BY = _C("o"), _C("oi"), _C("s"), _C("si")
 DURING, CONTAINS, FINISHES, FINISHED_BY, EQUALS = _C("d"), _C("di"), _C("f"), _C("fi"), _C("eq")
@@ -166,7 +186,9 @@ _CONVERSE_BYTES[: len(_CONVERSE) - 1] = _CONVERSE[:-1]
 _CONVERSE_BYTES[255] = _CONVERSE[-1]
 
 
-def _check_tolerance(tolerance: float, name: str) -> float:
+def check_tolerance(tolerance: float, name: str) -> float:
+    """``tolerance`` (frames or seconds, as the bounds) as a float; ValueError naming ``name``
+    unless it is finite and >= 0. Shared with the block algebra, which applies it per axis."""
     tolerance = float(tolerance)
     if not np.isfinite(tolerance) or tolerance < 0:
         raise ValueError(f"{name} must be a finite number >= 0, got {tolerance}")
@@ -204,8 +226,9 @@ def _add_comparison(idx: np.ndarray, x, y, tolerance: float, buf: np.ndarray) ->
     idx += buf.view(np.uint8)
 
 
-def _codes(b1, e1, b2, e2, tolerance: float) -> np.ndarray:
-    """Allen codes of broadcastable arrays of bounds, without any checking (int8)."""
+def allen_codes(b1, e1, b2, e2, tolerance: float) -> np.ndarray:
+    """Allen codes of broadcastable arrays of bounds, without any checking (int8): the kernel
+    of :func:`relate_intervals`, which the block algebra runs per axis on checked arrays."""
     shape = np.broadcast_shapes(np.shape(b1), np.shape(e1), np.shape(b2), np.shape(e2))
     idx = np.zeros(shape, dtype=np.uint8)
     buf = np.empty(shape, dtype=bool)
@@ -221,14 +244,14 @@ _CHUNK_VALUES = 1 << 14
 
 
 def _codes_chunked(b1, e1, b2, e2, tolerance: float, shape: tuple) -> np.ndarray:
-    """:func:`_codes` of bounds broadcasting to ``shape``, in chunks along the leading axis
+    """:func:`allen_codes` of bounds broadcasting to ``shape``, in chunks along the leading axis
     (elementwise, so the same codes)."""
     if len(shape) < 2 or shape[0] < 2:
-        return _codes(b1, e1, b2, e2, tolerance)
+        return allen_codes(b1, e1, b2, e2, tolerance)
     row = int(np.prod(shape[1:], dtype=np.int64))
     step = max(1, _CHUNK_VALUES // max(1, row))
     if step >= shape[0]:
-        return _codes(b1, e1, b2, e2, tolerance)
+        return allen_codes(b1, e1, b2, e2, tolerance)
     ndim = len(shape)
 
     def part(x, f):  # the chunk of an input that spans the leading axis, else all of it
@@ -237,7 +260,7 @@ def _codes_chunked(b1, e1, b2, e2, tolerance: float, shape: tuple) -> np.ndarray
     out = np.empty(shape, dtype=np.int8)
     for f0 in range(0, shape[0], step):
         f = slice(f0, min(shape[0], f0 + step))
-        out[f] = _codes(part(b1, f), part(e1, f), part(b2, f), part(e2, f), tolerance)
+        out[f] = allen_codes(part(b1, f), part(e1, f), part(b2, f), part(e2, f), tolerance)
     return out
 
 
@@ -270,8 +293,8 @@ def relate_intervals(
     begin_a, end_a, begin_b, end_b : array_like of int or float
         Half-open interval bounds, of any shapes that broadcast together, e.g.
         ``(n_frames, n_pairs)`` or ``(n,)``. Integer bounds (frame indices) are compared
-        exactly; ``+inf`` is allowed as the end of an interval still open. NaN in any bound
-        makes that sample UNKNOWN.
+        exactly; an open interval's unknown end is ``OPEN`` (:mod:`kg.base.intervals`). NaN
+        in any bound makes that sample UNKNOWN.
     tolerance : float, default=0.0
         Two endpoints whose difference is at most this (same unit as the bounds) are equal.
         Must be finite and >= 0. Keep 0.0 for frame indices.
@@ -289,7 +312,7 @@ def relate_intervals(
         If an interval ends before it begins (the message gives its index), if the shapes do
         not broadcast, or if ``tolerance`` is negative or not finite.
     """
-    tolerance = _check_tolerance(tolerance, "tolerance")
+    tolerance = check_tolerance(tolerance, "tolerance")
     b1, e1 = _as_bounds(begin_a, "begin_a"), _as_bounds(end_a, "end_a")
     b2, e2 = _as_bounds(begin_b, "begin_b"), _as_bounds(end_b, "end_b")
     try:
@@ -383,12 +406,12 @@ def relate_series(
             f"(begin = {b[frame, entity]}, end = {e[frame, entity]})"
         )
     i, j = check_index(pairs, (b.shape[1], b.shape[1]))
-    codes = _codes(
+    codes = allen_codes(
         gather(b, i),
         gather(e, i),
         gather(b, j),
         gather(e, j),
-        _check_tolerance(tolerance, "tolerance"),
+        check_tolerance(tolerance, "tolerance"),
     )
     codes[~(gather(ok, i) & gather(ok, j))] = UNKNOWN
     n_nan = 0

@@ -8,17 +8,17 @@ relations other than before/after.
 
 Conventions
 -----------
-- Intervals are half-open integer frames ``[begin, end)`` (``kg/base/intervals.py``), so
+- Intervals are half-open integer frames ``[begin, end)`` (:mod:`kg.base.intervals`), so
   ``meets`` is ``end_a == begin_b`` exactly.
-- ``open_a`` / ``open_b`` mark intervals still holding when the data ended, in the ``Facts``
+- ``open_a`` / ``open_b`` mark intervals still holding when the data ended, in that
   convention: ``end`` is the end of the data so far, the true end is some frame ``>= end``. A
   pair is reported only if its relation is the **same for every possible true end**
   (``docs/interactions.md``: open facts are treated as "end ≥ end-of-data" and only what holds
   for every possible end is derived, so that online and batch agree once the stream closes).
   Since the 13 relations of proper intervals correspond one to one to the outcomes of the
   four endpoint comparisons, which are monotone in each end, it suffices to compare the
-  relation at the observed end with the relation at an end beyond every other bound; two open
-  intervals are never related (their ends' order is unknown).
+  relation at the observed end with the relation at the end ``OPEN``, beyond every other bound;
+  two open intervals are never related (their ends' order is unknown).
 - Within one key group intervals may overlap each other (e.g. when the key does not include
   every argument of the fact); nothing here assumes otherwise.
 
@@ -59,7 +59,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kg.grounding.time.allen import CALCULUS, relate_intervals
+from kg.base.intervals import OPEN
+from kg.grounding.time.allen import (
+    AFTER,
+    BEFORE,
+    CALCULUS,
+    CONTAINS,
+    DURING,
+    EQUALS,
+    FINISHED_BY,
+    FINISHES,
+    MEETS,
+    MET_BY,
+    OVERLAPPED_BY,
+    OVERLAPS,
+    STARTED_BY,
+    STARTS,
+    relate_intervals,
+)
 
 __all__ = [
     "CALCULUS",
@@ -73,11 +90,8 @@ __all__ = [
     "relation_codes",
 ]
 
-_C = CALCULUS.code
-_B, _BI, _M, _MI = _C("b"), _C("bi"), _C("m"), _C("mi")
-_S, _SI, _EQ = _C("s"), _C("si"), _C("eq")
-_NEEDS_OVERLAP = frozenset(_C(r) for r in ("o", "oi", "d", "di", "f", "fi"))
-_BIG = np.iinfo(np.int64).max
+#: The relations whose pairs are found by the range queries over the closures' overlap.
+_NEEDS_OVERLAP = frozenset((OVERLAPS, OVERLAPPED_BY, DURING, CONTAINS, FINISHES, FINISHED_BY))
 
 
 @dataclass(frozen=True)
@@ -98,7 +112,7 @@ def relation_codes(relations: Iterable[int | str]) -> frozenset[int]:
     out = set()
     for r in relations:
         if isinstance(r, str):
-            out.add(CALCULUS.relations.index(r) if r in CALCULUS.relations else _C(r))
+            out.add(CALCULUS.relations.index(r) if r in CALCULUS.relations else CALCULUS.code(r))
         else:
             c = int(r)
             if not 0 <= c < len(CALCULUS):
@@ -230,6 +244,17 @@ def allen_join(
         If before/after is asked without ``max_gap_frames`` (the result would be all
         earlier-later pairs, quadratic in the input: bound the gap, or join by key alone), on
         bad shapes, or if an interval ends before it begins.
+
+    Example
+    -------
+    A = [0, 4), [5, 7) open; B = [4, 9) open, [6, 8). [0, 4) meets [4, 9) whatever its true
+    end, and is before [6, 8) with a gap of 2; [5, 7) overlaps [6, 8) only if it ends before
+    frame 8, which is not known, and two open intervals are never related:
+
+    >>> p = allen_join([0, 0], [0, 5], [4, 7], [0, 0], [4, 6], [9, 8], ["m", "b", "o"],
+    ...                open_a=[False, True], open_b=[True, False], max_gap_frames=3)
+    >>> p.ia.tolist(), p.ib.tolist(), [CALCULUS.short_names[c] for c in p.code]
+    ([0, 0], [0, 1], ['m', 'b'])
     """
     want = relation_codes(relations)
     ka = _col(key_a, "key_a")
@@ -245,7 +270,7 @@ def allen_join(
         if bad.size:
             i = int(bad[0])
             raise ValueError(f"allen_join: interval {i} of {name} ends before it begins")
-    if want & {_B, _BI}:
+    if want & {BEFORE, AFTER}:
         if max_gap_frames is None:
             raise ValueError(
                 "allen_join: before/after need max_gap_frames: without a bound every fact "
@@ -277,15 +302,15 @@ def allen_join(
         from_a(ba, ea)  # b2 in [b1, e1]
         from_b(bb, eb, lo_open=True)  # b1 in (b2, e2]
     else:
-        if _M in want:
+        if MEETS in want:
             from_a(ea, ea)
-        if _MI in want:
+        if MET_BY in want:
             from_b(eb, eb)
-        if want & {_S, _SI, _EQ}:
+        if want & {STARTS, STARTED_BY, EQUALS}:
             from_a(ba, ba)
-    if _B in want:
+    if BEFORE in want:
         from_a(ea + 1, ea + gap)
-    if _BI in want:
+    if AFTER in want:
         from_b(eb + 1, eb + gap)
     ia = np.concatenate(found_a)
     ib = np.concatenate(found_b)
@@ -299,9 +324,9 @@ def allen_join(
         idx = np.flatnonzero(keep & any_open)
         hi = relate_intervals(
             b1[idx],
-            np.where(oa_c[idx], _BIG, e1[idx]),
+            np.where(oa_c[idx], OPEN, e1[idx]),
             b2[idx],
-            np.where(ob_c[idx], _BIG, e2[idx]),
+            np.where(ob_c[idx], OPEN, e2[idx]),
         )
         keep[idx] = hi == code[idx]
     return _sorted_unique_pairs(ia[keep], ib[keep], code[keep])

@@ -8,7 +8,8 @@ code (``qs:ExternallyConnectedTo`` = {ec}), a derived relation several (``qs:Con
 RCC-8 relation but dc). The fact type **holds** at a frame when the code there is one of its
 codes. For each (fact type, pair) the result has the maximal intervals in which it holds, as
 ``Facts`` (:mod:`kg.grounding.facts`), in the interval convention of
-:mod:`kg.base.intervals`: integer frames, half-open ``[begin, end)``.
+:mod:`kg.base.intervals`: integer frames, half-open ``[begin, end)``, an interval still holding
+at the last frame open (``open_end=True``, ``end = n_frames``, never truncated to a closed one).
 
 Noise handling (named parameters, the same in :class:`kg.grounding.time.online.OnlineHoldsIn`):
 
@@ -32,10 +33,6 @@ does.
 **Derived relations** get their own maximal intervals from the union of their member codes'
 masks: ``qs:Contact`` over ``ec ec po po tpp`` is one interval, not three fragments.
 
-**Open ends.** An interval that still holds at the last frame has ``open_end=True`` and
-``end = n_frames`` (the end of the data so far); it is never silently truncated to a closed
-one. The beginning of the data is not marked: an interval starting at frame 0 starts there.
-
 **Frame times.** ``frame_times`` (seconds of each frame), when given, must be strictly
 increasing: unsorted or duplicated timestamps are *rejected* (``ValueError`` naming the first
 bad index) rather than sorted, because the rows of the code array are tied to them and
@@ -50,9 +47,14 @@ Worked example (fact type {1}, one pair)::
     close_gaps=1     .  [1,        6)     .  .  [8,10) open
     close_gaps=2     .  [1,                      10) open
 
-Everything is vectorised over pairs: the code array is scanned once (in cache-sized blocks of
-frames) for the frames where a pair's code changes; the rest works on those runs only, so the
-cost is one pass over the codes plus O(number of runs) per fact type.
+Everything is vectorised over pairs, with the steps of :func:`kg.base.intervals.maximal_intervals`:
+the code array is scanned once for the runs of constant code of every pair
+(:func:`~kg.base.intervals.code_runs`); each fact type then selects its runs and closes gaps
+(:func:`~kg.base.intervals.close_gaps`) and drops short ones
+(:func:`~kg.base.intervals.drop_short`, open ones kept) on those runs only, so the cost is one
+pass over the codes plus O(number of runs) per fact type. (One boolean mask per fact type given
+to ``maximal_intervals`` would build and scan a mask per fact type: about 20 times slower on
+the streams of ``bench/temporal_bench.py``.)
 
 Example
 -------
@@ -66,21 +68,30 @@ Example
 from __future__ import annotations
 
 from collections.abc import Collection, Iterable, Mapping
-from dataclasses import dataclass
 
 import numpy as np
 
-from kg.base.intervals import DEFAULT_CLOSE_GAPS_FRAMES, DEFAULT_MIN_FRAMES
+from kg.base.intervals import (
+    DEFAULT_CLOSE_GAPS_FRAMES,
+    DEFAULT_MIN_FRAMES,
+    CodeRuns,
+    check_noise,
+    close_gaps,
+    code_runs,
+    drop_short,
+)
 from kg.grounding.facts import MAX_ARGS, NO_ARG, Facts
 from kg.grounding.vocabulary import UNKNOWN, Calculus
 
 __all__ = [
     "DEFAULT_CLOSE_GAPS_FRAMES",
     "DEFAULT_MIN_FRAMES",
-    "CodeRuns",
+    "args_table",
+    "check_codes",
     "check_frame_times",
-    "code_runs",
+    "fact_type_codes",
     "fact_types_for",
+    "facts_from_intervals",
     "holds_in",
     "holds_in_quantity",
     "holds_in_series",
@@ -88,10 +99,8 @@ __all__ = [
     "hysteresis",
 ]
 
-#: Frames scanned per block (keeps the change mask in cache; the result does not depend on it).
+#: Cells per block of columns in :func:`hysteresis` (bounds the memory of its running maxima).
 _BLOCK_CELLS = 1 << 21
-#: 64-bit words compared per block by the word-wide change scan.
-_WORD_BLOCK = 1 << 16
 
 
 def check_frame_times(frame_times, n_frames: int | None = None) -> np.ndarray:
@@ -124,150 +133,15 @@ def check_frame_times(frame_times, n_frames: int | None = None) -> np.ndarray:
     return t
 
 
-def _check_noise(min_frames: int, close_gaps_frames: int) -> None:
-    if int(min_frames) != min_frames or min_frames < 1:
-        raise ValueError(f"min_frames must be an integer >= 1, got {min_frames!r}")
-    if int(close_gaps_frames) != close_gaps_frames or close_gaps_frames < 0:
-        raise ValueError(f"close_gaps_frames must be an integer >= 0, got {close_gaps_frames!r}")
+def fact_type_codes(fact_types: Mapping[str, Collection[int]]) -> list[np.ndarray]:
+    """The codes of each fact type, in order, as sorted int64 arrays (the form
+    :meth:`~kg.base.intervals.CodeRuns.select` takes).
 
-
-@dataclass(frozen=True)
-class CodeRuns:
-    """Runs of constant code, sorted by (pair, begin); they tile ``[offset, offset + n_frames)``
-    for every pair. ``begin``, ``end`` are absolute frames (``offset`` added)."""
-
-    pair: np.ndarray
-    begin: np.ndarray
-    end: np.ndarray
-    code: np.ndarray
-
-
-def code_runs(codes: np.ndarray, *, offset: int = 0) -> CodeRuns:
-    """Maximal runs of equal code in every column of a ``(n_frames, n_pairs)`` code array.
-
-    One pass over the codes, in blocks of frames; then O(runs). ``offset`` is added to the
-    frame numbers (for windows of a stream).
+    Raises
+    ------
+    ValueError
+        If a fact type has no codes or a negative one (``UNKNOWN`` never holds).
     """
-    runs = _code_runs(codes, offset=offset)
-    return CodeRuns(*(x.astype(np.int64, copy=False) for x in runs))
-
-
-def _code_runs(codes: np.ndarray, *, offset: int = 0) -> tuple[np.ndarray, ...]:
-    """:func:`code_runs` as ``(pair, begin, end, code)``, in int32 where it fits (frames,
-    pairs) and the codes' own dtype (code)."""
-    n_frames, n_pairs = codes.shape
-    if n_frames == 0 or n_pairs == 0:
-        z = np.zeros(0, dtype=np.int64)
-        return z, z, z, z
-    flat, new_code = _change_cells(codes)
-    small = n_frames * n_pairs + offset < np.iinfo(np.int32).max
-    idx = np.int32 if small else np.int64
-    # A change between frames f and f + 1 of pair p starts a run at f + 1.
-    frame, pair = np.divmod(flat.astype(idx, copy=False), idx(n_pairs))
-    n = n_pairs + flat.size
-    start_pair = np.empty(n, dtype=idx)
-    start_pair[:n_pairs] = np.arange(n_pairs, dtype=idx)
-    start_pair[n_pairs:] = pair
-    start_frame = np.empty(n, dtype=idx)
-    start_frame[:n_pairs] = offset
-    np.add(frame, idx(offset + 1), out=start_frame[n_pairs:])
-    start_code = np.concatenate((codes[0], new_code))
-    # Changes come frame-major; a stable sort by pair makes them (pair, frame)-sorted.
-    sort_key = start_pair.astype(np.int16) if n_pairs <= np.iinfo(np.int16).max else start_pair
-    order = np.argsort(sort_key, kind="stable")
-    start_pair, start_frame = start_pair[order], start_frame[order]
-    end_frame = np.empty_like(start_frame)
-    end_frame[:-1] = start_frame[1:]
-    last = np.ones(start_pair.size, dtype=bool)
-    last[:-1] = start_pair[1:] != start_pair[:-1]
-    end_frame[last] = n_frames + offset
-    return start_pair, start_frame, end_frame, start_code[order]
-
-
-def _change_cells(codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Sorted flat indices ``f * n_pairs + p`` of the cells where ``codes[f + 1, p] !=
-    codes[f, p]``, and the new codes ``codes[f + 1, p]`` there: one pass over the codes in
-    blocks of frames (the new codes are read while the block is in cache).
-
-    A C-contiguous array is compared 8 bytes at a time (a cell and the one ``n_pairs`` cells
-    later lie ``n_pairs * itemsize`` bytes apart in the flat buffer); only the words that
-    differ are then split into cells."""
-    n_frames, n_pairs = codes.shape
-    if n_frames < 2:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=codes.dtype)
-    if codes.flags.c_contiguous and 8 % codes.itemsize == 0:
-        return _change_cells_words(codes)
-    block = max(1, _BLOCK_CELLS // n_pairs)
-    buf = np.empty((min(block, max(n_frames - 1, 1)), n_pairs), dtype=bool)
-    found, values = [], []
-    for s in range(0, n_frames - 1, block):
-        e = min(s + block, n_frames - 1)
-        b = buf[: e - s]
-        nxt = codes[s + 1 : e + 1]
-        np.not_equal(nxt, codes[s:e], out=b)
-        flat = np.flatnonzero(b)
-        if flat.size:
-            values.append(nxt.reshape(-1)[flat] if nxt.flags.c_contiguous else nxt[b])
-            found.append(flat + s * n_pairs)
-    if not found:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=codes.dtype)
-    return np.concatenate(found), np.concatenate(values)
-
-
-def _change_cells_words(codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`_change_cells` of a C-contiguous array, comparing 64-bit words."""
-    n_frames, n_pairs = codes.shape
-    item = codes.itemsize
-    per_word = 8 // item
-    flat = codes.reshape(-1)
-    raw = flat.view(np.uint8)
-    n_cells = (n_frames - 1) * n_pairs  # cells that have a successor n_pairs cells later
-    n_words = n_cells // per_word
-    shift = n_pairs * item  # bytes between a cell and the same pair one frame later
-    block = max(1, _WORD_BLOCK)
-    buf = np.empty(min(block, max(n_words, 1)), dtype=bool)
-    found, values = [], []
-    for w0 in range(0, n_words, block):
-        m = min(block, n_words - w0)
-        cur = np.ndarray((m,), np.uint64, buffer=raw, offset=w0 * 8)
-        nxt = np.ndarray((m,), np.uint64, buffer=raw, offset=w0 * 8 + shift)
-        b = buf[:m]
-        np.not_equal(nxt, cur, out=b)
-        words = np.flatnonzero(b)
-        if words.size:
-            nw = nxt[words].view(codes.dtype)
-            q = np.flatnonzero(cur[words].view(codes.dtype) != nw)
-            found.append((words[q // per_word] + w0) * per_word + q % per_word)
-            values.append(nw[q])
-    tail = n_words * per_word
-    if tail < n_cells:
-        cur, nxt = flat[tail:n_cells], flat[tail + n_pairs : n_cells + n_pairs]
-        idx = np.flatnonzero(nxt != cur)
-        if idx.size:
-            found.append(idx + tail)
-            values.append(nxt[idx])
-    if not found:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=codes.dtype)
-    return np.concatenate(found), np.concatenate(values)
-
-
-def _merge(pair, begin, end, close_gaps_frames: int):
-    """Merge consecutive intervals of the same pair whose gap is <= close_gaps_frames (a gap
-    of 0 joins runs of different member codes of a derived relation). Input sorted by
-    (pair, begin)."""
-    if pair.size < 2:
-        return pair, begin, end
-    merge = (pair[1:] == pair[:-1]) & (begin[1:] - end[:-1] <= close_gaps_frames)
-    if not merge.any():
-        return pair, begin, end
-    keep_start = np.ones(pair.size, dtype=bool)
-    keep_start[1:] = ~merge
-    last_of_group = np.ones(pair.size, dtype=bool)
-    last_of_group[:-1] = keep_start[1:]
-    return pair[keep_start], begin[keep_start], end[last_of_group]
-
-
-def _membership(fact_types: Mapping[str, Collection[int]]) -> list[np.ndarray]:
     sets = []
     for name, members in fact_types.items():
         codes = np.array(sorted({int(c) for c in members}), dtype=np.int64)
@@ -281,7 +155,10 @@ def _membership(fact_types: Mapping[str, Collection[int]]) -> list[np.ndarray]:
     return sets
 
 
-def _args_table(args, n_pairs: int) -> np.ndarray:
+def args_table(args, n_pairs: int) -> np.ndarray:
+    """Each pair's argument entities as a ``(n_pairs, MAX_ARGS)`` int64 table padded with
+    ``NO_ARG`` (the ``Facts.args`` rows of its intervals); ``args`` is ``(n_pairs, k)`` or
+    ``(n_pairs,)``."""
     a = np.asarray(args, dtype=np.int64)
     if a.ndim == 1:
         a = a[:, None]
@@ -294,7 +171,14 @@ def _args_table(args, n_pairs: int) -> np.ndarray:
     return full
 
 
-def _check_codes(codes) -> np.ndarray:
+def check_codes(codes) -> np.ndarray:
+    """``codes`` as a ``(n_frames, n_pairs)`` integer array (a 1-D series is one pair).
+
+    Raises
+    ------
+    ValueError
+        If it is not 1-D or 2-D, or not of an integer dtype.
+    """
     c = np.asarray(codes)
     if c.ndim == 1:
         c = c[:, None]
@@ -303,17 +187,6 @@ def _check_codes(codes) -> np.ndarray:
     if c.dtype.kind not in "iu":
         raise ValueError(f"codes must be an integer array, got dtype {c.dtype}")
     return c
-
-
-def _select(runs: CodeRuns, members: np.ndarray) -> np.ndarray:
-    """Mask of the runs whose code is one of ``members`` (via a lookup table)."""
-    if runs.code.size == 0:
-        return np.zeros(0, dtype=bool)
-    lo = min(int(runs.code.min()), 0)
-    hi = max(int(runs.code.max()), int(members.max()))
-    lut = np.zeros(hi - lo + 1, dtype=bool)
-    lut[members - lo] = True
-    return lut[runs.code.astype(np.intp) - lo]
 
 
 def holds_in(
@@ -358,6 +231,19 @@ def holds_in(
     ------
     ValueError
         On bad shapes, parameters or timestamps (naming the first bad index).
+
+    Example
+    -------
+    Two pairs; "A" is the base relation of code 1, "A or B" a derived one (codes 1 and 2),
+    which is one interval where the codes alternate:
+
+    >>> codes = np.array([[1, 0], [2, 1], [1, 1], [0, 1]])
+    >>> f = holds_in(codes, {"A": {1}, "A or B": {1, 2}}, np.array([[0, 1], [0, 2]]))
+    >>> [(f.types[t], a.tolist()[:2], int(b), int(e), bool(o))
+    ...  for t, a, b, e, o in zip(f.type, f.args, f.begin, f.end, f.open_end)]
+    ... # doctest: +NORMALIZE_WHITESPACE
+    [('A', [0, 1], 0, 1, False), ('A', [0, 1], 2, 3, False), ('A', [0, 2], 1, 4, True),
+     ('A or B', [0, 1], 0, 3, False), ('A or B', [0, 2], 1, 4, True)]
     """
     return _holds_in(
         codes,
@@ -382,21 +268,21 @@ def _holds_in(
     single_class: str | None = None,
 ) -> Facts:
     """:func:`holds_in`; ``single_class`` names a 1/0/-1 series whose values are checked."""
-    codes = _check_codes(codes)
-    _check_noise(min_frames, close_gaps_frames)
+    codes = check_codes(codes)
+    check_noise(min_frames, close_gaps_frames)
     n_frames, n_pairs = codes.shape
     if frame_times is not None:
         check_frame_times(frame_times, n_frames)
-    table = _args_table(args, n_pairs)
-    sets = _membership(fact_types)
-    runs = CodeRuns(*_code_runs(codes))
+    table = args_table(args, n_pairs)
+    sets = fact_type_codes(fact_types)
+    runs = code_runs(codes, compact=True)
     if single_class is not None:
         bad = np.flatnonzero((runs.code < UNKNOWN) | (runs.code > 1))
         if bad.size:
             i = int(bad[0])
             raise ValueError(
                 f"{single_class}: a single-class series must hold only 1, 0 or -1; pair "
-                f"{int(runs.pair[i])} has {int(runs.code[i])} at frame {int(runs.begin[i])}"
+                f"{int(runs.series[i])} has {int(runs.code[i])} at frame {int(runs.begin[i])}"
             )
     by_code = _RunsByCode(runs) if any(m.size == 1 for m in sets) else None
     parts = []
@@ -406,17 +292,17 @@ def _holds_in(
             # runs of one code are never adjacent, so only gap closing can merge them.
             pair, begin, end = by_code.slice(int(members[0]))
             if close_gaps_frames > 0:
-                pair, begin, end = _merge(pair, begin, end, close_gaps_frames)
+                pair, begin, end = close_gaps(pair, begin, end, close_gaps_frames)
         else:
-            sel = _select(runs, members)
-            pair, begin, end = _merge(
-                runs.pair[sel], runs.begin[sel], runs.end[sel], close_gaps_frames
+            sel = runs.select(members)
+            pair, begin, end = close_gaps(
+                runs.series[sel], runs.begin[sel], runs.end[sel], close_gaps_frames
             )
-        if min_frames > 1:
-            keep = (end - begin >= min_frames) | (end == n_frames)
-            pair, begin, end = pair[keep], begin[keep], end[keep]
+        pair, begin, end = drop_short(pair, begin, end, min_frames, open_at=n_frames)
         parts.append((t, pair, begin, end))
-    return _to_facts(tuple(fact_types), parts, table, n_frames, first_fact_id)
+    return facts_from_intervals(
+        tuple(fact_types), parts, table, first_fact_id=first_fact_id, data_end=n_frames
+    )
 
 
 class _RunsByCode:
@@ -429,14 +315,40 @@ class _RunsByCode:
             code = code.astype(np.int16) if small else code
         order = np.argsort(code, kind="stable")
         self.code = code[order]
-        self.pair, self.begin, self.end = runs.pair[order], runs.begin[order], runs.end[order]
+        self.pair, self.begin, self.end = runs.series[order], runs.begin[order], runs.end[order]
 
     def slice(self, code: int):
         lo, hi = np.searchsorted(self.code, [code, code + 1])
         return self.pair[lo:hi], self.begin[lo:hi], self.end[lo:hi]
 
 
-def _to_facts(types, parts, table, data_end: int | None, first_fact_id: int, open_mask=None):
+def facts_from_intervals(
+    types: tuple[str, ...],
+    parts,
+    table: np.ndarray,
+    *,
+    first_fact_id: int = 0,
+    data_end: int | None = None,
+    open_end=None,
+) -> Facts:
+    """The ``Facts`` of intervals given per fact type.
+
+    Parameters
+    ----------
+    types : tuple of str
+        The fact type IRIs (``Facts.types``).
+    parts : sequence of (type index, pair, begin, end)
+        The intervals of one fact type each, as arrays; the rows come out in this order.
+    table : (n_pairs, MAX_ARGS) int64
+        The arguments of each pair (:func:`args_table`).
+    first_fact_id : int, default=0
+        ``fact_id`` of the first row; ids are consecutive.
+    data_end : int, optional
+        The end of the data: the intervals that reach it are open. Used when ``open_end`` is
+        not given; without either, every interval is closed.
+    open_end : (n,) bool, optional
+        Which rows are open.
+    """
     if parts:
         type_col = np.concatenate([np.full(p.size, t, dtype=np.int32) for t, p, _, _ in parts])
         pair = np.concatenate([p for _, p, _, _ in parts])
@@ -445,7 +357,8 @@ def _to_facts(types, parts, table, data_end: int | None, first_fact_id: int, ope
     else:
         type_col = np.zeros(0, dtype=np.int32)
         pair = begin = end = np.zeros(0, dtype=np.int64)
-    open_end = (end == data_end) if open_mask is None else open_mask
+    if open_end is None:
+        open_end = end == data_end if data_end is not None else np.zeros(end.size, dtype=bool)
     n = type_col.size
     return Facts(
         types=types,

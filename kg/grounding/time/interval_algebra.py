@@ -7,19 +7,20 @@ operations as folds of the binary ones. Here the lists of *many* fluents are pro
 the engine works on thousands of fluents (one list per fluent and argument tuple), so every
 function takes and returns one :class:`IntervalLists` table holding all of them, keyed.
 
-Representation (stated once, assumed everywhere in this module)
-----------------------------------------------------------------
-- Time is the integer frame index. An interval ``(begin, end)`` means the **half-open**
-  ``[begin, end)``: it holds at frames ``begin, …, end - 1`` (as in ``kg/base/intervals.py``).
+Representation
+--------------
+- Intervals follow the convention of :mod:`kg.base.intervals`: integer frames, an interval
+  ``(begin, end)`` is the **half-open** ``[begin, end)``, holding at frames ``begin, …, end - 1``.
 - An :class:`IntervalLists` is three int64 columns ``key, begin, end``. Rows with the same
   ``key`` form one list (one fluent instance). Rows are **sorted by (key, begin)**, and within a
   key the intervals are **non-empty, disjoint and non-adjacent** (``begin < end`` and
   ``begin[i] > end[i - 1]``): they are *maximal* intervals. Every function checks this of its
   inputs (``check=False`` skips the O(n) check) and guarantees it of its outputs.
-- **Open ends.** An interval still holding when the data ended has ``end == OPEN`` (the largest
-  int64, which compares as +infinity). It is the only place where "open" is represented here;
-  :func:`from_facts` / :func:`to_facts_end` convert to and from the ``Facts`` convention
-  (``open_end`` flag, ``end`` = frame up to which it was observed).
+- **Open ends.** An interval still holding when the data ended has ``end == OPEN``, the bound
+  :mod:`kg.base.intervals` defines for an unknown end (the largest int64, which compares after
+  every frame), since a list has no flag column; :func:`from_facts` / :func:`to_facts_end`
+  convert to and from the tables' form (``open_end`` flag, ``end`` = frame up to which it was
+  observed).
 
 Operations, per key (a key missing from an input has the empty list there):
 
@@ -34,6 +35,9 @@ Operations, per key (a key missing from an input has the empty list there):
 ``intersect_all(lists)``     fold of ``intersection``
 ``relative_complement_all``  a minus the union of the others
 ===========================  ==================================================================
+
+Lists are built from :class:`IntervalLists` rows that already meet the preconditions, from any
+rows by :func:`normalise`, or from ``Facts`` columns by :func:`from_facts`.
 
 Worked example (one key)::
 
@@ -69,6 +73,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kg.base.intervals import OPEN
+
 __all__ = [
     "OPEN",
     "IntervalLists",
@@ -78,14 +84,12 @@ __all__ = [
     "from_facts",
     "intersect_all",
     "intersection",
+    "normalise",
     "relative_complement_all",
     "to_facts_end",
     "union",
     "union_all",
 ]
-
-#: ``end`` of an interval still holding when the data ended (compares as +infinity).
-OPEN = np.iinfo(np.int64).max
 
 
 @dataclass(frozen=True)
@@ -165,6 +169,39 @@ def check_lists(lists: IntervalLists, name: str = "intervals") -> None:
                 f"adjacent: [{int(b[i - 1])}, {int(e[i - 1])}) then [{int(b[i])}, {int(e[i])}) "
                 "(lists must hold sorted, disjoint, non-adjacent maximal intervals)"
             )
+
+
+def normalise(key, begin, end) -> IntervalLists:
+    """Per key, the maximal intervals of the frames covered by arbitrary rows ``[begin, end)``
+    (in any order, overlapping, adjacent or empty): lists that meet the preconditions of the
+    module docstring. One sort, then a linear merge (a running maximum of the ends). An end
+    may be ``OPEN``.
+
+    >>> normalise([1, 0, 0, 0], [0, 5, 1, 3], [2, 7, 4, 3]).as_tuples()
+    [(0, 1, 4), (0, 5, 7), (1, 0, 2)]
+    """
+    key, begin, end = (np.asarray(x, dtype=np.int64) for x in (key, begin, end))
+    keep = end > begin
+    key, begin, end = key[keep], begin[keep], end[keep]
+    if key.size == 0:
+        return IntervalLists(key, begin, end)
+    is_open = end == OPEN
+    beyond = None
+    if is_open.any():  # a finite end beyond every bound stands for OPEN in the arithmetic
+        beyond = max(int(end[~is_open].max(initial=0)), int(begin.max())) + 1
+        end = np.where(is_open, beyond, end)
+    order = np.lexsort((begin, key))
+    key, begin, end = key[order], begin[order], end[order]
+    span = int(end.max()) - int(begin.min()) + 2
+    shifted = end - int(begin.min())
+    run_max = np.maximum.accumulate(key * span + shifted) - key * span + int(begin.min())
+    start = np.ones(key.size, dtype=bool)
+    start[1:] = (key[1:] != key[:-1]) | (begin[1:] > run_max[:-1])
+    first = np.flatnonzero(start)
+    merged_end = np.maximum.reduceat(end, first)
+    if beyond is not None:
+        merged_end[merged_end == beyond] = OPEN
+    return IntervalLists(key[first], begin[first], merged_end)
 
 
 def from_facts(key, begin, end, open_end) -> IntervalLists:

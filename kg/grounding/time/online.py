@@ -12,10 +12,11 @@ come next. It keeps, per (fact type, pair), the last interval seen, which may st
 - ``min_frames`` is applied when an interval is emitted (closed).
 
 :meth:`OnlineHoldsIn.finish` returns what is left: intervals still holding at the last frame
-come back **open** (``open_end=True``, ``end`` = frames seen), never truncated; the others
-are closed and filtered by ``min_frames``. The concatenation of all outputs equals the batch
-``holds_in`` of the whole stream exactly (same rows; ``fact_id`` follows emission order, so
-compare by (type, args, begin)). Tested with random windows whose boundaries fall on events.
+come back **open** (``open_end=True``, ``end`` = frames seen: :mod:`kg.base.intervals`), never
+truncated; the others are closed and filtered by ``min_frames``. The concatenation of all
+outputs equals the batch ``holds_in`` of the whole stream exactly (same rows; ``fact_id``
+follows emission order, so compare by (type, args, begin)). Tested with random windows whose
+boundaries fall on events.
 """
 
 from __future__ import annotations
@@ -24,18 +25,20 @@ from collections.abc import Collection, Mapping
 
 import numpy as np
 
-from kg.base.intervals import DEFAULT_CLOSE_GAPS_FRAMES, DEFAULT_MIN_FRAMES
+from kg.base.intervals import (
+    DEFAULT_CLOSE_GAPS_FRAMES,
+    DEFAULT_MIN_FRAMES,
+    check_noise,
+    close_gaps,
+    code_runs,
+)
 from kg.grounding.facts import Facts
 from kg.grounding.time.holds_in import (
-    _args_table,
-    _check_codes,
-    _check_noise,
-    _membership,
-    _merge,
-    _select,
-    _to_facts,
+    args_table,
+    check_codes,
     check_frame_times,
-    code_runs,
+    fact_type_codes,
+    facts_from_intervals,
 )
 
 __all__ = ["OnlineHoldsIn"]
@@ -71,12 +74,12 @@ class OnlineHoldsIn:
         close_gaps_frames: int = DEFAULT_CLOSE_GAPS_FRAMES,
         first_fact_id: int = 0,
     ) -> None:
-        _check_noise(min_frames, close_gaps_frames)
+        check_noise(min_frames, close_gaps_frames)
         a = np.asarray(args)
         self._n_pairs = int(a.shape[0])
-        self._table = _args_table(a, self._n_pairs)
+        self._table = args_table(a, self._n_pairs)
         self._types = tuple(fact_types)
-        self._sets = _membership(fact_types)
+        self._sets = fact_type_codes(fact_types)
         self._min_frames = int(min_frames)
         self._gap = int(close_gaps_frames)
         self._next_id = int(first_fact_id)
@@ -104,7 +107,7 @@ class OnlineHoldsIn:
         """
         if self._finished:
             raise RuntimeError("OnlineHoldsIn: push() after finish()")
-        codes = _check_codes(codes)
+        codes = check_codes(codes)
         if codes.shape[1] != self._n_pairs:
             raise ValueError(f"window has {codes.shape[1]} pairs, expected {self._n_pairs}")
         n = codes.shape[0]
@@ -124,15 +127,15 @@ class OnlineHoldsIn:
         runs = code_runs(codes, offset=t0)
         parts = []
         for k, members in enumerate(self._sets):
-            sel = _select(runs, members)
+            sel = runs.select(members)
             pb, pe = self._pend_begin[k], self._pend_end[k]
             has = np.flatnonzero(pb >= 0)
-            pair = np.concatenate((has, runs.pair[sel]))
+            pair = np.concatenate((has, runs.series[sel]))
             begin = np.concatenate((pb[has], runs.begin[sel]))
             end = np.concatenate((pe[has], runs.end[sel]))
             # Pending intervals precede the window: a stable sort by pair keeps (pair, begin).
             order = np.argsort(pair, kind="stable")
-            pair, begin, end = _merge(pair[order], begin[order], end[order], self._gap)
+            pair, begin, end = close_gaps(pair[order], begin[order], end[order], self._gap)
             last = np.ones(pair.size, dtype=bool)
             last[:-1] = pair[1:] != pair[:-1]
             # The last interval of a pair can still grow if a run may yet join it.
@@ -167,6 +170,8 @@ class OnlineHoldsIn:
         if open_mask is None:
             n = sum(p[1].size for p in parts)
             open_mask = np.zeros(n, dtype=bool)
-        facts = _to_facts(self._types, parts, self._table, None, self._next_id, open_mask)
+        facts = facts_from_intervals(
+            self._types, parts, self._table, first_fact_id=self._next_id, open_end=open_mask
+        )
         self._next_id += len(facts)
         return facts
