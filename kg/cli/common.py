@@ -1,6 +1,6 @@
 """What the ``scenekg`` commands share: the store option, opening a store, failing with a
-message, progress bars. Its own module, so that the commands in ``kg/cli_*.py`` and
-``kg/cli/main.py`` import it without importing each other."""
+message, progress bars. Its own module, so that the command modules of ``kg/cli/`` import it
+without importing each other."""
 
 from __future__ import annotations
 
@@ -12,25 +12,32 @@ import click
 from kg.stores.base import StoreError, TripleStore
 from kg.stores.factory import open_store
 
-_STORE_HELP = (
+__all__ = ["STORE_HELP", "fail", "open_cli_store", "progress_bar"]
+
+#: The help text of every command's ``--store`` option.
+STORE_HELP = (
     "Store directory (embedded Oxigraph on disk); created if missing. "
     "Default: $SCENEKG_STORE, else a fresh in-memory store."
 )
 
 
-def _fail(message: str) -> None:
+def fail(message: str) -> None:
+    """End the command with ``message`` (click prints it as ``Error: …``, exit status 1)."""
     raise click.ClickException(message)
 
 
-def _open(store: str | None) -> TripleStore:
+def open_cli_store(store: str | None) -> TripleStore:
+    """The store a command was given (``--store``, else ``$SCENEKG_STORE``, else in memory); a
+    store that cannot be opened ends the command with the store's message."""
     try:
         return open_store(store or os.environ.get("SCENEKG_STORE") or None)
     except StoreError as exc:
-        _fail(str(exc))
+        fail(str(exc))
         raise
 
 
-def _progress(ctx: click.Context, total: int, desc: str):
+def progress_bar(ctx: click.Context, total: int, desc: str):
+    """A tqdm bar on stderr, off under ``--quiet`` and when stderr is not a terminal."""
     from tqdm import tqdm
 
     quiet = ctx.find_root().params.get("quiet", False)

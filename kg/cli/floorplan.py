@@ -11,9 +11,11 @@ from pathlib import Path
 import click
 
 from kg.base.vocab import map_graph
-from kg.cli.common import _STORE_HELP, _fail, _open, _progress
+from kg.cli.common import STORE_HELP, fail, open_cli_store, progress_bar
 from kg.rdf.floorplan import floorplan_lines
 from kg.rdf.ntriples import chunked
+
+__all__ = ["IMAGE_SUFFIXES", "floorplan", "map_id_for"]
 
 IMAGE_SUFFIXES = (".png", ".pgm")
 
@@ -32,24 +34,24 @@ def _parse_params(items: Sequence[str]):
     for item in items:
         name, sep, value = item.partition("=")
         if not sep or name not in types:
-            _fail(
+            fail(
                 f"--param {item!r}: expected NAME=VALUE with NAME one of the FloorPlanParams "
                 f"fields ({', '.join(types)})"
             )
         try:
             changes[name] = int(value) if types[name] in ("int", int) else float(value)
         except ValueError:
-            _fail(f"--param {item!r}: {value!r} is not a number")
+            fail(f"--param {item!r}: {value!r} is not a number")
     try:
         return FloorPlanParams(**changes)
     except ValueError as exc:
-        _fail(str(exc))
+        fail(str(exc))
         raise
 
 
 @click.command()
 @click.argument("maps", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False))
-@click.option("--store", "store_dir", type=click.Path(file_okay=False), help=_STORE_HELP)
+@click.option("--store", "store_dir", type=click.Path(file_okay=False), help=STORE_HELP)
 @click.option("--map-id", help="Map id (graph name) for a single MAP; default: the file stem.")
 @click.option(
     "--scale", default=1.0, show_default=True, help="Multiply coordinates (0.001 for mm)."
@@ -107,7 +109,7 @@ def floorplan(
     from perception.floorplan.plot import plot_floor_plan
 
     if map_id is not None and len(maps) != 1:
-        _fail("--map-id names one map; give a single MAP or leave it out")
+        fail("--map-id names one map; give a single MAP or leave it out")
     pipeline_params = _parse_params(params)
     paths = [Path(m) for m in maps]
     ids = [map_id or map_id_for(p) for p in paths]
@@ -115,15 +117,15 @@ def floorplan(
         for i in ids:
             check_episode_id(i)
     except ValueError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     if len(set(ids)) != len(ids):
-        _fail(
+        fail(
             f"two maps would share a map id ({', '.join(ids)}); load them one by one with --map-id"
         )
     summaries: list[str] = []
     with (
-        _open(store_dir) as store,
-        _progress(ctx, len(paths) * (len(STEPS) + 2), "floorplan") as bar,
+        open_cli_store(store_dir) as store,
+        progress_bar(ctx, len(paths) * (len(STEPS) + 2), "floorplan") as bar,
     ):
         if with_ontology:
             load_ontology(store)
@@ -137,7 +139,7 @@ def floorplan(
                     points, report = load_cloud(path, scale=scale, params=pipeline_params)
                     note = report.summary()
             except CloudError as exc:
-                _fail(str(exc))
+                fail(str(exc))
                 raise
             bar.update()
 
@@ -151,7 +153,7 @@ def floorplan(
             try:
                 plan = extract_floor_plan(points, pipeline_params, progress=on_step)
             except CloudError as exc:
-                _fail(f"{path}: {exc}")
+                fail(f"{path}: {exc}")
                 raise
             bar.update(len(STEPS) - len(seen))  # steps an empty plan never reached
             bar.set_postfix_str(f"{mid}: load")

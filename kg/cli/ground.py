@@ -6,19 +6,20 @@ from collections.abc import Sequence
 
 import click
 
-from kg.cli.common import _STORE_HELP, _fail, _open, _progress
+from kg.cli.common import STORE_HELP, fail, open_cli_store, progress_bar
+from kg.rdf.episode import DEFAULT_OBSERVATION_RATE_HZ
 
 __all__ = ["ground"]
 
 
 @click.command()
 @click.argument("inputs", nargs=-1, required=True, type=click.Path(exists=True))
-@click.option("--store", "store_dir", type=click.Path(file_okay=False), help=_STORE_HELP)
+@click.option("--store", "store_dir", type=click.Path(file_okay=False), help=STORE_HELP)
 @click.option("--episode", "episode_id", help="Episode id (only with a single input).")
 @click.option(
     "--observation-rate",
     type=float,
-    default=10.0,
+    default=DEFAULT_OBSERVATION_RATE_HZ,
     show_default=True,
     help="Observations written per entity and second (Hz); 0 = every frame.",
 )
@@ -40,20 +41,23 @@ def ground(
     from kg.base.vocab import episode_graph
     from kg.grounding.rules.interactions import load_definitions
     from kg.pipeline.recording import ground_recording, open_recording
-    from perception.recording_trace import PerceptionParams
+    from perception.recording import PerceptionParams
 
     if episode_id is not None and len(inputs) > 1:
-        _fail("--episode names one episode; give one input with it")
+        fail("--episode names one episode; give one input with it")
     if observation_rate < 0:
-        _fail("--observation-rate must be >= 0 Hz")
+        fail("--observation-rate must be >= 0 Hz")
     params = PerceptionParams(accept_inferred=accept_inferred)
     try:
         recordings = [open_recording(p, episode_id=episode_id) for p in inputs]
     except ValueError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     rules = load_definitions()
     total = sum(0 if r.clouds is None else len(r.clouds.files) for r in recordings)
-    with _open(store_dir) as store, _progress(ctx, total or len(recordings), "ground") as bar:
+    with (
+        open_cli_store(store_dir) as store,
+        progress_bar(ctx, total or len(recordings), "ground") as bar,
+    ):
         for recording in recordings:
             bar.set_postfix_str(recording.episode_id)
             try:
@@ -66,7 +70,7 @@ def ground(
                     progress=bar.update if total else None,
                 )
             except ValueError as exc:
-                _fail(str(exc))
+                fail(str(exc))
             if not total:
                 bar.update()
             ep = result.episode

@@ -14,7 +14,7 @@ import pyoxigraph as ox
 from rdflib import Literal, URIRef
 
 from kg.base.vocab import DATA_BASE, PREFIXES, episode_graph
-from kg.cli.common import _STORE_HELP, _fail, _open, _progress
+from kg.cli.common import STORE_HELP, fail, open_cli_store, progress_bar
 from kg.rdf.terms import to_rdflib
 from kg.stores.base import StoreError
 
@@ -97,7 +97,7 @@ def main(quiet: bool) -> None:
 
 
 @main.command()
-@click.option("--store", "store_dir", type=click.Path(file_okay=False), help=_STORE_HELP)
+@click.option("--store", "store_dir", type=click.Path(file_okay=False), help=STORE_HELP)
 @click.option("--seed", default=7, show_default=True, help="Seed of the generated episodes.")
 @click.option(
     "--at",
@@ -133,7 +133,7 @@ def demo(
     from kg.demo import DEMO_STEPS, run_demo, write_timelines
     from kg.presentation import report
 
-    with _open(store_dir) as store, _progress(ctx, len(DEMO_STEPS), "demo") as bar:
+    with open_cli_store(store_dir) as store, progress_bar(ctx, len(DEMO_STEPS), "demo") as bar:
 
         def on_step(name: str) -> None:
             if bar.n or name != DEMO_STEPS[0]:
@@ -190,7 +190,7 @@ def demo(
 
 @main.command()
 @click.argument("files", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False))
-@click.option("--store", "store_dir", type=click.Path(file_okay=False), help=_STORE_HELP)
+@click.option("--store", "store_dir", type=click.Path(file_okay=False), help=STORE_HELP)
 @click.option("--episode", help="Episode id: load into that episode's named graph.")
 @click.option("--graph", help="Load into this named graph IRI instead.")
 @click.option(
@@ -222,10 +222,10 @@ def load(
     from kg.stores.loading import load_files, load_ontology
 
     if (episode is None) == (graph is None):
-        _fail("give exactly one of --episode ID or --graph IRI")
+        fail("give exactly one of --episode ID or --graph IRI")
     try:
         target = episode_graph(episode) if episode else graph
-        with _open(store_dir) as store, _progress(ctx, len(files) + 1, "load") as bar:
+        with open_cli_store(store_dir) as store, progress_bar(ctx, len(files) + 1, "load") as bar:
             if with_ontology:
                 load_ontology(store)
             n = load_files(
@@ -237,7 +237,7 @@ def load(
             )
             bar.update()
     except (StoreError, ValueError) as exc:
-        _fail(str(exc))
+        fail(str(exc))
     click.echo(f"loaded {n} triples into <{target}>")
     if not store_dir and not os.environ.get("SCENEKG_STORE"):
         click.echo(
@@ -257,7 +257,7 @@ def load(
     metavar="NAME=VALUE",
     help="A query parameter (repeatable). IRIs may use qs:, act:, data: prefixes.",
 )
-@click.option("--store", "store_dir", type=click.Path(file_okay=False), help=_STORE_HELP)
+@click.option("--store", "store_dir", type=click.Path(file_okay=False), help=STORE_HELP)
 @click.option(
     "--format",
     "fmt",
@@ -293,10 +293,10 @@ def query(
         for item in params:
             key, sep, value = item.partition("=")
             if not sep:
-                _fail(f"--param needs NAME=VALUE, got {item!r}")
+                fail(f"--param needs NAME=VALUE, got {item!r}")
             key = key.strip()
             if key in arguments:
-                _fail(f"--param {key} given twice")
+                fail(f"--param {key} given twice")
             value = value.strip()
             if value.startswith("data:"):
                 from kg.base.vocab import DATA_BASE
@@ -304,7 +304,7 @@ def query(
                 value = DATA_BASE + value[len("data:") :]
             arguments[key] = value
         store_location = store_dir or os.environ.get("SCENEKG_STORE")
-        with _open(store_location) as store:
+        with open_cli_store(store_location) as store:
             if not store_location:
                 from kg.demo import run_demo
 
@@ -315,7 +315,7 @@ def query(
                 run_demo(store)
             rows = run_query(store, q, arguments, native=True)
     except (StoreError, ValueError) as exc:
-        _fail(str(exc))
+        fail(str(exc))
     _print_rows(rows, fmt)
 
 
@@ -338,7 +338,7 @@ def validate(files: Sequence[str], no_reasoner: bool) -> None:
     try:
         graph = v.load_ontology_graph(paths)
     except v.OntologyError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     click.echo(f"parsed {len(paths)} file(s): {len(graph)} triples")
     for problem in v.static_problems(graph):
         problems += 1
@@ -347,7 +347,7 @@ def validate(files: Sequence[str], no_reasoner: bool) -> None:
         try:
             queries = list_queries()
         except StoreError as exc:
-            _fail(str(exc))
+            fail(str(exc))
         from kg.validation.term_usage import terms_in_text
 
         used = set()
@@ -370,7 +370,7 @@ def validate(files: Sequence[str], no_reasoner: bool) -> None:
             if report.message:
                 click.echo(f"  {report.message}")
     if problems:
-        _fail(f"{problems} problem(s) found")
+        fail(f"{problems} problem(s) found")
     click.echo("ok")
 
 
@@ -389,6 +389,8 @@ main.add_command(neem)
 
 
 from kg.cli.ground import ground  # noqa: E402
+
+__all__ = ["demo", "load", "main", "query", "validate"]
 
 main.add_command(ground)
 

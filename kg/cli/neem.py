@@ -13,6 +13,8 @@ from kg.neem.narrative import DUL, SOMA
 from kg.stores.base import StoreError
 from kg.stores.query_files import expand_iri
 
+__all__ = ["neem"]
+
 _PREFIXES = {
     **PREFIXES,
     "dul": str(DUL),

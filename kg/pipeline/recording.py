@@ -6,7 +6,7 @@ a manifest file, or a bare skeleton file (``.skeleton``, ``joints_*.txt``, ``*_s
 the map origin (:data:`BARE_SKELETON_MOUNT`: the Kinect's camera-space axes turned so that z is
 up), which is enough for every relation between the persons it sees.
 
-Each input becomes one episode: :func:`perception.recording_trace.recording_trace` builds the
+Each input becomes one episode: :func:`perception.recording.recording_trace` builds the
 map-frame trace, :func:`kg.grounding.scene.ground_episode` grounds the calculi, fluents and
 interactions, and :func:`kg.pipeline.episode.load_grounded` writes the episode's named graph as one
 unit,
@@ -21,8 +21,9 @@ from pathlib import Path
 
 from kg.grounding.rules.interactions import RuleSet, load_definitions
 from kg.pipeline.episode import GroundedEpisode, ground, load_grounded
-from kg.rdf.episode import observation_stride
+from kg.rdf.episode import DEFAULT_OBSERVATION_RATE_HZ, observation_stride
 from kg.stores.base import TripleStore
+from perception.recording import PerceptionParams, PerceptionReport, recording_trace
 from perception.recording_manifest import (
     ManifestError,
     Mount,
@@ -31,11 +32,9 @@ from perception.recording_manifest import (
     read_manifest,
     skeleton_format,
 )
-from perception.recording_trace import PerceptionParams, PerceptionReport, recording_trace
 
 __all__ = [
     "BARE_SKELETON_MOUNT",
-    "DEFAULT_OBSERVATION_RATE_HZ",
     "GroundedRecording",
     "ground_recording",
     "open_recording",
@@ -43,8 +42,6 @@ __all__ = [
 
 #: A bare skeleton file's sensor: at the map origin, Kinect camera-space axes (y up → z up).
 BARE_SKELETON_MOUNT = Mount(parent="map", axes="kinect")
-#: Observations written per entity and second (the fluents keep every frame's precision).
-DEFAULT_OBSERVATION_RATE_HZ = 10.0
 
 
 @dataclass

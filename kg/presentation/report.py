@@ -6,7 +6,9 @@ from collections.abc import Iterable
 
 import pyoxigraph as ox
 
-from kg.base.vocab import DATA_BASE, PREFIXES
+from kg.base.vocab import DATA_BASE, PREFIXES, qname
+
+__all__ = ["interactions", "may_enter", "name", "seconds"]
 
 _SHORT = {**PREFIXES, "data": DATA_BASE}
 
@@ -25,10 +27,7 @@ def name(term: object) -> str:
         return "-"
     if text.startswith(DATA_BASE):
         return text[len(DATA_BASE) :].split("/", 1)[-1]
-    for prefix, ns in _SHORT.items():
-        if text.startswith(ns):
-            return f"{prefix}:{text[len(ns) :]}"
-    return text
+    return qname(text, _SHORT) or text
 
 
 def _episode(term: object) -> str:

@@ -21,13 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from kg.base.vocab import ACT, QS
+from kg.base.vocab import qname
 from kg.grounding.facts import EntityTable, Facts
 from kg.grounding.rules.interactions import Evaluation
 
-__all__ = ["TimelineSummary", "plot_timeline"]
+__all__ = ["TimelineSummary", "grounding_facts", "plot_timeline"]
 
-_PREFIXES = ((str(QS), "qs:"), (str(ACT), "act:"))
 _PERMISSION_COLOURS = {"empty": "#b7e4c7", "excused": "#52b788", "blocked": "#e5383b"}
 _FLUENT_COLOUR = "#8d99ae"
 _INTERACTION_COLOURS = (
@@ -50,10 +49,8 @@ class TimelineSummary:
 
 
 def _qname(iri: str) -> str:
-    for ns, prefix in _PREFIXES:
-        if iri.startswith(ns):
-            return prefix + iri[len(ns) :]
-    return iri.rsplit("#", 1)[-1].rsplit("/", 1)[-1]
+    """A project term as ``qs:…``/``act:…``, any other IRI as its local name (a row label)."""
+    return qname(iri) or iri.rsplit("#", 1)[-1].rsplit("/", 1)[-1]
 
 
 def _label(facts: Facts, i: int, entities: EntityTable) -> str:

@@ -37,6 +37,13 @@ from kg.rdf.ntriples import (
 from kg.rdf.terms import nt_iri
 from perception.trace import EpisodeInfo, Trace
 
+__all__ = ["DEFAULT_OBSERVATION_RATE_HZ", "EpisodeWriter", "observation_stride"]
+
+#: Observations written per entity and second by default (Hz): the fluents keep every frame's
+#: precision, the observations are for looking back at the geometry. ``scenekg ground
+#: --observation-rate`` and :func:`kg.pipeline.recording.ground_recording` default to it.
+DEFAULT_OBSERVATION_RATE_HZ = 10.0
+
 
 def observation_stride(frame_rate: float, observation_rate_hz: float | None) -> int:
     """Frames between written observations for a wanted rate (Hz; ``None`` = every frame).

@@ -38,6 +38,8 @@ from kg.rdf.ntriples import (
 )
 from kg.rdf.terms import nt_iri
 
+__all__ = ["FactsWriter", "permission_lines"]
+
 _FLUENT_ARGS = (str(QS.subject), str(QS.object), str(QS.reference))
 # The engine's reasons name one frame and internal fact ids; a graph node covers a whole
 # segment and links its facts, so both are dropped from the stored text.

@@ -42,6 +42,19 @@ from kg.rdf.ntriples import (
 from kg.rdf.terms import nt_iri
 from perception.floorplan.model import FloorPlan
 
+__all__ = [
+    "BOUNDARY_MIN_LENGTH_M",
+    "BOUNDARY_TOLERANCE_M",
+    "GEO",
+    "GEO_AS_WKT",
+    "GEO_HAS_GEOMETRY",
+    "GEO_WKT_LITERAL",
+    "OPENING_WALL_TOLERANCE_M",
+    "WKT_DIGITS",
+    "floorplan_lines",
+    "wkt",
+]
+
 GEO = "http://www.opengis.net/ont/geosparql#"
 GEO_HAS_GEOMETRY = f"<{GEO}hasGeometry>"
 GEO_AS_WKT = f"<{GEO}asWKT>"

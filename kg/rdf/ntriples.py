@@ -13,6 +13,23 @@ from collections.abc import Iterable, Iterator
 
 from kg.base.vocab import TIME_BUCKET_S
 
+__all__ = [
+    "CHUNK_LINES",
+    "COMMENT",
+    "LABEL",
+    "PROV_ACTIVITY",
+    "PROV_GENERATED_BY",
+    "PROV_USED",
+    "RDF_TYPE",
+    "XSD",
+    "chunked",
+    "double",
+    "integer",
+    "ref",
+    "string",
+    "time_buckets",
+]
+
 XSD = "http://www.w3.org/2001/XMLSchema#"
 RDF_TYPE = "<http://www.w3.org/1999/02/22-rdf-syntax-ns#type>"
 LABEL = "<http://www.w3.org/2000/01/rdf-schema#label>"

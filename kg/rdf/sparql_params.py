@@ -18,6 +18,8 @@ from collections.abc import Mapping
 
 from kg.rdf.terms import to_oxigraph
 
+__all__ = ["bind_parameters", "parameter_names", "variable_names"]
+
 # Order matters: long strings before short ones, IRIs before the '<' operator.
 _TOKEN = re.compile(
     r"""

@@ -13,6 +13,18 @@ import pyoxigraph as ox
 from rdflib import BNode, Literal, URIRef
 from rdflib.term import Identifier
 
+__all__ = [
+    "XSD_BOOLEAN",
+    "XSD_DATETIME",
+    "XSD_DOUBLE",
+    "XSD_INTEGER",
+    "XSD_STRING",
+    "OxTerm",
+    "nt_iri",
+    "to_oxigraph",
+    "to_rdflib",
+]
+
 XSD_DOUBLE = "http://www.w3.org/2001/XMLSchema#double"
 XSD_INTEGER = "http://www.w3.org/2001/XMLSchema#integer"
 XSD_BOOLEAN = "http://www.w3.org/2001/XMLSchema#boolean"

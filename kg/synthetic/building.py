@@ -54,6 +54,20 @@ from kg.synthetic.kitchen import Occurrence, Phase, keyframe_track
 from perception.floorplan.model import FloorPlan, Opening, Structure
 from perception.trace import Entity, Trace
 
+__all__ = [
+    "BUILDING_FRAMES",
+    "CONNECTIONS",
+    "FRAME_RATE_HZ",
+    "MAP_ID",
+    "PERSON_NOISE_M",
+    "ROUTE",
+    "STRUCTURES",
+    "WALKING_SPEED_M_S",
+    "building_floor_plan",
+    "make_navigation_episode",
+    "robot_plan",
+]
+
 FRAME_RATE_HZ = 30.0
 BUILDING_FRAMES = 780
 WALKING_SPEED_M_S = 1.4

@@ -21,6 +21,19 @@ import numpy as np
 from kg.base.vocab import ACT, QS
 from perception.trace import Entity, Trace
 
+__all__ = [
+    "BODY_NOISE_M",
+    "FRAME_RATE_HZ",
+    "HAND_NOISE_M",
+    "KITCHEN_FRAMES",
+    "KITCHEN_OBJECT_NOISE_M",
+    "KITCHEN_PHASES",
+    "Occurrence",
+    "Phase",
+    "keyframe_track",
+    "make_kitchen_episode",
+]
+
 FRAME_RATE_HZ = 30.0
 
 

@@ -74,7 +74,7 @@ from kg.synthetic.tabletop import (
     Table,
     render_frame,
 )
-from perception.body_model import body_model
+from perception.body import body_model
 from perception.frames import (
     CAMERA_AXES,
     PoseSeries,

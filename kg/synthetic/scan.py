@@ -68,6 +68,28 @@ from shapely.ops import unary_union
 
 from perception.floorplan.model import FloorPlan, Opening, Structure, StructureKind, WallSegment
 
+__all__ = [
+    "KIND_NAMES",
+    "BuildingLayout",
+    "Cell",
+    "DoorSpec",
+    "FurnitureBox",
+    "LayoutError",
+    "MissingPatch",
+    "Rect",
+    "ScanParams",
+    "SyntheticScan",
+    "build_geometry",
+    "default_layout",
+    "ground_truth",
+    "l_shaped_layout",
+    "layout_rooms",
+    "make_building_scan",
+    "make_building_scan_detailed",
+    "robot_trajectory",
+    "write_scan",
+]
+
 # Surface kinds of the sampled points (``SyntheticScan.kind``).
 FLOOR, CEILING, WALL, LINTEL, CLUTTER, OUTLIER = range(6)
 KIND_NAMES = ("floor", "ceiling", "wall", "lintel", "clutter", "outlier")

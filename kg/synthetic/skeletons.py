@@ -33,12 +33,33 @@ from pathlib import Path
 import numpy as np
 
 from kg.synthetic.kitchen import keyframe_track
-from perception.body_model import N_JOINTS_V2, body_model
+from perception.body import N_JOINTS_V2, body_model
 from perception.skeleton_recording import (
     ReadReport,
     SkeletonRecording,
     mask_recording,
 )
+
+__all__ = [
+    "BODY_ID_BASE",
+    "FLOOR_Y_M",
+    "FOREARM_M",
+    "FRAME_RATE_HZ",
+    "GRIP_GAP_M",
+    "HAND_M",
+    "HAND_TIP_M",
+    "TABLE_EDGE_MARGIN_M",
+    "TABLE_HALF_M",
+    "TABLE_TOP_Y_M",
+    "TABLE_Z_M",
+    "UPPER_ARM_M",
+    "ScriptedInteraction",
+    "SensorNoise",
+    "SyntheticObject",
+    "SyntheticSkeletons",
+    "make_long_recording",
+    "make_skeleton_scene",
+]
 
 FRAME_RATE_HZ = 30.0
 FLOOR_Y_M = -1.0

@@ -33,6 +33,28 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+__all__ = [
+    "DEFAULT_COLOURS",
+    "LABEL_FLOOR",
+    "LABEL_NONE",
+    "LABEL_OCCLUDER",
+    "LABEL_TABLE",
+    "NO_NOISE",
+    "Intrinsics",
+    "RenderedFrame",
+    "RenderedSequence",
+    "SceneObject",
+    "SensorNoise",
+    "Table",
+    "arm_spheres",
+    "default_camera",
+    "look_at",
+    "occlusion_sequence",
+    "on_table",
+    "random_scene",
+    "render_frame",
+]
+
 LABEL_NONE = -1
 LABEL_FLOOR = -2
 LABEL_TABLE = -3

@@ -9,6 +9,8 @@ import re
 
 from kg.base.vocab import ACT, QS
 
+__all__ = ["terms_in_text"]
+
 _NAMESPACES = {"QS": str(QS), "ACT": str(ACT), "qs": str(QS), "act": str(ACT)}
 # QS.<name> / ACT.<name> in Python; qs:<name> / act:<name> in SPARQL and Turtle; full IRIs.
 _PY = re.compile(r"\b(QS|ACT)\.([A-Za-z_][A-Za-z0-9_]*)")
