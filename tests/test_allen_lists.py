@@ -53,17 +53,17 @@ def brute_force(a, b, want, max_gap):
                 continue
             ends_a = range(ea[i], horizon) if oa[i] else [ea[i]]
             ends_b = range(eb[j], horizon) if ob[j] else [eb[j]]
-            codes = {int(relate_intervals(ba[i], x, bb[j], y)) for x in ends_a for y in ends_b}
-            if len(codes) != 1:
-                continue  # depends on the unknown end
-            (c,) = codes
-            if c not in want:
-                continue
-            if c == B and bb[j] - ea[i] > max_gap:
-                continue
-            if c == BI and ba[i] - eb[j] > max_gap:
-                continue
-            found.append((i, j, c))
+            # related only if every possible pair of true ends gives a wanted relation (within
+            # the gap for before/after); the code reported is the one at the observed ends
+            ok = True
+            for x in ends_a:
+                for y in ends_b:
+                    c = int(relate_intervals(ba[i], x, bb[j], y))
+                    ok &= c in want
+                    ok &= not (c == B and bb[j] - x > max_gap)
+                    ok &= not (c == BI and ba[i] - y > max_gap)
+            if ok:
+                found.append((i, j, int(relate_intervals(ba[i], ea[i], bb[j], eb[j]))))
     return found
 
 

@@ -62,12 +62,12 @@ from kg.grounding.rules.definitions import (
 from kg.grounding.rules.matching import (
     Matcher,
     Matches,
-    allen_satisfied,
     concat_facts,
     dense_key,
     join_condition,
     joint_keys,
 )
+from kg.grounding.time.allen_lists import allen_satisfied
 
 __all__ = [
     "Argument",

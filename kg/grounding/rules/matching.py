@@ -6,7 +6,8 @@ every type in the condition class's closure, fluents as maximal intervals per ar
 (:meth:`Matcher._coalesce`), class constraints applied. :func:`join_condition` combines the
 matches of two conditions on shared variables (keys from :func:`joint_keys`) and one Allen
 constraint, with the sort-and-sweep join of :func:`kg.grounding.time.allen_lists.allen_join`;
-:func:`allen_satisfied` checks a further constraint on pairs already joined. Intervals and open
+:func:`kg.grounding.time.allen_lists.allen_satisfied` checks a further constraint on pairs
+already joined. Intervals and open
 ends follow :mod:`kg.base.intervals`. Used by :mod:`kg.grounding.rules.interactions` and
 :mod:`kg.grounding.rules.permissions`.
 """
@@ -17,17 +18,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from kg.base.intervals import OPEN
 from kg.base.vocab import QS
 from kg.grounding.facts import MAX_ARGS, EntityTable, Facts
 from kg.grounding.rules.definitions import FLUENT_ROLES, Condition, RuleSet, Variables
-from kg.grounding.time.allen import AFTER, BEFORE, relate_intervals
+from kg.grounding.time.allen import AFTER, BEFORE
 from kg.grounding.time.allen_lists import allen_join
 
 __all__ = [
     "Matcher",
     "Matches",
-    "allen_satisfied",
     "concat_facts",
     "dense_key",
     "join_condition",
@@ -370,34 +369,6 @@ def _key_join(lkey: np.ndarray, rkey: np.ndarray) -> tuple[np.ndarray, np.ndarra
     hi = np.searchsorted(keys, lkey, side="right")
     owner, pos = _expand(lo, hi)
     return owner, order[pos]
-
-
-def allen_satisfied(
-    lb, le, lo, rb, re, ro, relations: frozenset[int], max_gap: int | None
-) -> np.ndarray:
-    """Which pairs satisfy ``rel(left, right) in relations`` for every possible true end of an
-    open interval (observed end, or later: the bound ``OPEN`` of :mod:`kg.base.intervals`).
-
-    Each argument is a column over the pairs: left and right ``begin``, ``end``, ``open``.
-    ``max_gap`` bounds the gap of before/after (None: any gap).
-    """
-
-    def ok(b1, e1, b2, e2) -> np.ndarray:
-        codes = relate_intervals(b1, e1, b2, e2)
-        good = np.isin(codes, list(relations))
-        if max_gap is not None:
-            good &= ~((codes == BEFORE) & (b2 - e1 > max_gap))
-            good &= ~((codes == AFTER) & (b1 - e2 > max_gap))
-        return good
-
-    good = ok(lb, le, rb, re)
-    unsure = np.flatnonzero(good & (lo | ro))
-    if unsure.size:
-        b1, e1, o1 = lb[unsure], le[unsure], lo[unsure]
-        b2, e2, o2 = rb[unsure], re[unsure], ro[unsure]
-        agree = ok(b1, np.where(o1, OPEN, e1), b2, e2) & ok(b1, e1, b2, np.where(o2, OPEN, e2))
-        good[unsure] = agree
-    return good
 
 
 def join_condition(

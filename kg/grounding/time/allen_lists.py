@@ -12,13 +12,17 @@ Conventions
   ``meets`` is ``end_a == begin_b`` exactly.
 - ``open_a`` / ``open_b`` mark intervals still holding when the data ended, in that
   convention: ``end`` is the end of the data so far, the true end is some frame ``>= end``. A
-  pair is reported only if its relation is the **same for every possible true end**
-  (``docs/interactions.md``: open facts are treated as "end ≥ end-of-data" and only what holds
-  for every possible end is derived, so that online and batch agree once the stream closes).
-  Since the 13 relations of proper intervals correspond one to one to the outcomes of the
-  four endpoint comparisons, which are monotone in each end, it suffices to compare the
-  relation at the observed end with the relation at the end ``OPEN``, beyond every other bound;
-  two open intervals are never related (their ends' order is unknown).
+  pair is reported only if its relation is **in the requested set for every possible true
+  end** (``docs/interactions.md``: open facts are treated as "end ≥ end-of-data" and only what
+  holds for every possible end is derived, so that online and batch agree once the stream
+  closes); its reported code is the relation at the observed ends. Two open intervals are
+  related too, when every order of their unknown ends gives a requested relation (e.g. both
+  open, the one beginning later is during, finishes or is overlapped by the other: a pair for
+  any request that allows all three). :func:`allen_satisfied` decides this exactly: the
+  relation depends on the ends only through their comparisons with the other interval's
+  bounds, so the possible relations are those at the observed end, at each bound of the other
+  interval it can reach (and one frame after), and beyond every bound (``OPEN`` and
+  ``OPEN - 1``, for two open ends in either order or equal).
 - Within one key group intervals may overlap each other (e.g. when the key does not include
   every argument of the fact); nothing here assumes otherwise.
 
@@ -82,6 +86,7 @@ __all__ = [
     "CALCULUS",
     "AllenPairs",
     "allen_join",
+    "allen_satisfied",
     "interval_from",
     "join_same_begin",
     "join_same_end",
@@ -226,8 +231,8 @@ def allen_join(
         Allen codes, short names (``"m"``, ``"o"``, …) or relation IRIs.
     open_a, open_b : (n,) bool, optional
         Open intervals (``Facts.open_end``); ``end`` is then the end of the data so far. A
-        pair involving an open interval is reported only when its relation does not depend on
-        the unknown true end; two open intervals are never reported.
+        pair involving an open interval is reported only when its relation is in
+        ``relations`` for every possible true end (:func:`allen_satisfied`).
     max_gap_frames : int, optional
         Required when ``relations`` contains before (``b``) or after (``bi``): only pairs
         whose gap (``begin_b - end_a`` for before, ``begin_a - end_b`` for after) is at most
@@ -249,12 +254,17 @@ def allen_join(
     -------
     A = [0, 4), [5, 7) open; B = [4, 9) open, [6, 8). [0, 4) meets [4, 9) whatever its true
     end, and is before [6, 8) with a gap of 2; [5, 7) overlaps [6, 8) only if it ends before
-    frame 8, which is not known, and two open intervals are never related:
+    frame 8, which is not known, and is during, finishes or is overlapped by the open [4, 9)
+    depending on which of the two ends first:
 
     >>> p = allen_join([0, 0], [0, 5], [4, 7], [0, 0], [4, 6], [9, 8], ["m", "b", "o"],
     ...                open_a=[False, True], open_b=[True, False], max_gap_frames=3)
     >>> p.ia.tolist(), p.ib.tolist(), [CALCULUS.short_names[c] for c in p.code]
     ([0, 0], [0, 1], ['m', 'b'])
+    >>> p = allen_join([0, 0], [0, 5], [4, 7], [0, 0], [4, 6], [9, 8], ["d", "f", "oi"],
+    ...                open_a=[False, True], open_b=[True, False])
+    >>> p.ia.tolist(), p.ib.tolist(), [CALCULUS.short_names[c] for c in p.code]
+    ([1], [0], ['d'])
     """
     want = relation_codes(relations)
     ka = _col(key_a, "key_a")
@@ -318,18 +328,57 @@ def allen_join(
     code = relate_intervals(b1, e1, b2, e2)
     keep = np.isin(code, np.fromiter(want, dtype=np.int8))
     oa_c, ob_c = oa[ia], ob[ib]
-    any_open = oa_c | ob_c
-    if any_open.any():
-        keep &= ~(oa_c & ob_c)
-        idx = np.flatnonzero(keep & any_open)
-        hi = relate_intervals(
-            b1[idx],
-            np.where(oa_c[idx], OPEN, e1[idx]),
-            b2[idx],
-            np.where(ob_c[idx], OPEN, e2[idx]),
-        )
-        keep[idx] = hi == code[idx]
+    idx = np.flatnonzero(keep & (oa_c | ob_c))
+    if idx.size:
+        keep[idx] = allen_satisfied(
+            b1[idx], e1[idx], oa_c[idx], b2[idx], e2[idx], ob_c[idx], frozenset(want),
+            int(max_gap_frames) if max_gap_frames is not None else None,
+        )  # fmt: skip
     return _sorted_unique_pairs(ia[keep], ib[keep], code[keep])
+
+
+def allen_satisfied(
+    lb, le, lo, rb, re, ro, relations: frozenset[int], max_gap: int | None = None
+) -> np.ndarray:
+    """Which pairs satisfy ``rel(left, right) in relations`` for **every** possible true end of
+    an open interval: the observed end where ``lo`` / ``ro`` is False, any end at or after it
+    where True (:mod:`kg.base.intervals`). ``max_gap`` bounds the gap of before/after (None:
+    any gap).
+
+    Each argument is a column over the pairs: left and right ``begin``, ``end``, ``open``. The
+    relation depends on an end only through its comparisons with the other interval's bounds,
+    which change at those bounds, so the possible relations are those at the observed end, at
+    each bound of the other interval it can reach and one frame after, and beyond every bound
+    (``OPEN - 1`` and ``OPEN``, so two open ends are also compared both ways and equal): at
+    most 7 × 7 end pairs, evaluated at once for every pair.
+
+    >>> allen_satisfied([5], [10], [True], [0], [10], [True], frozenset({DURING, FINISHES}))
+    array([False])
+    >>> allen_satisfied([5], [10], [True], [0], [10], [True],
+    ...                 frozenset({DURING, FINISHES, OVERLAPPED_BY})).tolist()
+    [True]
+    """
+    b1, e1, b2, e2 = (np.asarray(x, dtype=np.int64) for x in (lb, le, rb, re))
+    o1, o2 = np.asarray(lo, dtype=bool), np.asarray(ro, dtype=bool)
+    allowed = np.zeros(len(CALCULUS.relations), dtype=bool)
+    allowed[list(relations)] = True
+
+    def ends(end, is_open, other_begin, other_end) -> list[np.ndarray]:
+        if not is_open.any():
+            return [end]
+        marks = (other_begin, other_begin + 1, other_end, other_end + 1, OPEN - 1, OPEN)
+        return [end] + [np.where(is_open, np.maximum(end, m), end) for m in marks]
+
+    good = np.ones(b1.shape, dtype=bool)
+    for x in ends(e1, o1, b2, e2):
+        for y in ends(e2, o2, b1, e1):
+            code = relate_intervals(b1, x, b2, y)
+            ok = allowed[code]
+            if max_gap is not None:
+                ok &= ~((code == BEFORE) & (b2 - x > max_gap))
+                ok &= ~((code == AFTER) & (b1 - y > max_gap))
+            good &= ok
+    return good
 
 
 def join_same_begin(key_a, begin_a, key_b, begin_b) -> tuple[np.ndarray, np.ndarray]:
