@@ -41,7 +41,7 @@ MODULES = _modules_with_examples()
 
 
 def test_the_packages_have_examples_to_run():
-    assert len(MODULES) >= 15, MODULES
+    assert len(MODULES) >= 40, MODULES
 
 
 @pytest.mark.parametrize("name", MODULES)
