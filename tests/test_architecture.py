@@ -10,25 +10,15 @@ import pkgutil
 import subprocess
 import sys
 import tomllib
-import warnings
 from pathlib import Path
 
 import pytest
+from project_modules import PACKAGES, import_quietly, project_modules
 
 import kg
-import perception
 
 ROOT = Path(__file__).resolve().parent.parent
 PYPROJECT = ROOT / "pyproject.toml"
-PACKAGES = ("kg", "perception")
-
-
-def _modules() -> list[str]:
-    names = []
-    for package in (kg, perception):
-        names.append(package.__name__)
-        names += [m.name for m in pkgutil.walk_packages(package.__path__, package.__name__ + ".")]
-    return sorted(names)
 
 
 def _source(module: str) -> Path:
@@ -37,7 +27,7 @@ def _source(module: str) -> Path:
     return Path(spec.origin)
 
 
-MODULES = _modules()
+MODULES = project_modules()
 
 
 def test_the_import_contracts_hold(capsys):
@@ -135,9 +125,7 @@ def test_no_private_name_is_imported_across_modules():
 @pytest.mark.parametrize("module", MODULES)
 def test_every_module_declares_its_public_api(module):
     """``__all__`` is declared and names only what the module really has."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)  # the deprecated command shim
-        mod = importlib.import_module(module)
+    mod = import_quietly(module)
     assert hasattr(mod, "__all__"), f"{module} declares no __all__"
     missing = [name for name in mod.__all__ if not hasattr(mod, name)]
     assert missing == []

@@ -11,30 +11,20 @@ from __future__ import annotations
 
 import doctest
 import importlib
-import pkgutil
-import warnings
 
 import pytest
-
-import kg
-import perception
+from project_modules import import_quietly, project_modules
 
 FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
 
 
 def _modules_with_examples() -> list[str]:
-    names = []
     finder = doctest.DocTestFinder()
-    for package in (kg, perception):
-        modules = [package.__name__]
-        modules += [m.name for m in pkgutil.walk_packages(package.__path__, package.__name__ + ".")]
-        for name in modules:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", DeprecationWarning)  # the deprecated shim
-                module = importlib.import_module(name)
-            if any(t.examples for t in finder.find(module, name)):
-                names.append(name)
-    return sorted(names)
+    return [
+        name
+        for name in project_modules()
+        if any(t.examples for t in finder.find(import_quietly(name), name))
+    ]
 
 
 MODULES = _modules_with_examples()

@@ -228,7 +228,7 @@ def _change_cells_words(codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     n_cells = (n_frames - 1) * n_series  # cells that have a successor n_series cells later
     n_words = n_cells // per_word
     shift = n_series * item  # bytes between a cell and the same series one frame later
-    block = max(1, _WORD_BLOCK)
+    block = _WORD_BLOCK
     buf = np.empty(min(block, max(n_words, 1)), dtype=bool)
     found, values = [], []
     for w0 in range(0, n_words, block):
