@@ -28,6 +28,7 @@ from kg.base.resources import ontology_files
 from kg.base.vocab import ACT, QS
 from kg.base.vocab import qname as project_qname
 from kg.grounding.facts import MAX_ARGS
+from kg.grounding.rules.definition_checks import allen_contradiction
 from kg.grounding.time.allen import (
     AFTER,
     BEFORE,
@@ -47,11 +48,15 @@ from kg.grounding.time.allen import CALCULUS as ALLEN
 from kg.grounding.time.allen import converse as allen_converse
 
 __all__ = [
+    "EXCEPT",
     "FLUENT_ROLES",
+    "KINDS",
     "Argument",
     "Condition",
     "DefinitionError",
+    "EventRule",
     "InteractionDefinition",
+    "OntologyIndex",
     "PermissionDefinition",
     "RuleSet",
     "TemporalConstraint",
@@ -62,6 +67,11 @@ __all__ = [
 
 #: Argument positions of fluent facts, by role (docs/ontology-conventions.md).
 FLUENT_ROLES: tuple[str, ...] = (str(QS.subject), str(QS.object), str(QS.reference))
+
+#: ``act:eventOf`` values: the time point of each interval an event condition takes.
+_EVENT_POINTS = {str(ACT.StartOf): "start", str(ACT.EndOf): "end"}
+#: ``act:except`` ("except" is a Python keyword, so not an attribute of the namespace)
+EXCEPT = ACT["except"]
 
 _ALLEN_BY_IRI = {iri: code for code, iri in enumerate(ALLEN.relations)}
 #: One interval pair (subject, object) realising each Allen relation, for the progress check.
@@ -102,11 +112,26 @@ class Argument:
 
 @dataclass(frozen=True)
 class Condition:
-    """``act:condition``: a fact of (a subclass of) ``fact_type`` holds in interval ``name``."""
+    """``act:condition``: a fact of (a subclass of) ``fact_type`` holds in interval ``name``.
+
+    ``event``: None for an interval condition; ``"start"`` / ``"end"`` (``act:eventOf``) for the
+    start or end event of each interval of the class; ``"instant"`` for a class below
+    ``act:InstantEvent`` used as an event. ``maximal`` (``act:maximal``): range over the
+    maximal intervals of the union of the matching facts per argument tuple (always so for
+    fluents). A quantity condition (``act:quantity``) has the quantity IRI as ``fact_type``
+    and holds where the quantity is within ``[at_least, at_most]`` (inclusive; None: no
+    bound), in ``unit`` when given (docs/rule-language.md).
+    """
 
     name: str
     fact_type: str
     arguments: tuple[Argument, ...]
+    event: str | None = None
+    maximal: bool = False
+    quantity: str | None = None
+    at_most: float | None = None
+    at_least: float | None = None
+    unit: str | None = None
 
     @property
     def variables(self) -> tuple[str, ...]:
@@ -125,6 +150,8 @@ class TemporalConstraint:
     relations: frozenset[int]
     max_gap_frames: int | None = None
     unbounded: bool = False
+    #: ``act:maxGapSeconds``: converted to frames at evaluation (``floor(s * rate_hz)``)
+    max_gap_seconds: float | None = None
 
     def relations_from(self, name: str) -> frozenset[int]:
         """The allowed relations read with ``name`` as the subject."""
@@ -146,6 +173,17 @@ class Variables:
     distinct: tuple[tuple[str, str], ...]
     #: var -> class IRIs the entity must not belong to (act:variableNotClass)
     excluded: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    #: pairs of variables bound to the same entity (act:sameAs)
+    same: tuple[tuple[str, str], ...] = ()
+    #: (x, y): x's entity name sorts before y's (act:precedes: ordered pairs, each once)
+    precedes: tuple[tuple[str, str], ...] = ()
+    #: pairs of variables whose entities have the same class (act:sameClassAs)
+    same_class: tuple[tuple[str, str], ...] = ()
+
+    def related(self) -> tuple[str, ...]:
+        """Every variable named by a pairwise constraint."""
+        pairs = (*self.distinct, *self.same, *self.precedes, *self.same_class)
+        return tuple(dict.fromkeys(v for pair in pairs for v in pair))
 
     def constrained(self) -> tuple[str, ...]:
         """The variables with a class constraint of either kind."""
@@ -153,8 +191,29 @@ class Variables:
 
 
 @dataclass(frozen=True)
+class EventRule:
+    """One ``act:initiatedBy`` / ``act:terminatedBy`` rule of a simple fluent: the event
+    (``act:event``) and the conditions that must (``act:holdsAt``) or must not
+    (``act:notHoldsAt``) hold at the event's frame."""
+
+    event: Condition
+    holds: tuple[Condition, ...] = ()
+    holds_not: tuple[Condition, ...] = ()
+
+    @property
+    def conditions(self) -> tuple[Condition, ...]:
+        return (self.event, *self.holds, *self.holds_not)
+
+
+#: Definition kinds (docs/rule-language.md): Allen-pattern interactions, statically determined
+#: fluents, simple (inertial) fluents.
+KINDS = ("interaction", "fluent", "simple")
+
+
+@dataclass(frozen=True)
 class InteractionDefinition:
-    """A compiled ``act:InteractionDefinition``.
+    """A compiled ``act:InteractionDefinition``, ``act:FluentDefinition`` or
+    ``act:SimpleFluentDefinition`` (``kind``: one of :data:`KINDS`).
 
     ``roles`` are the role IRIs in argument order (``act:position``), so the graph writer can
     emit ``qs:agent <P>`` etc. for the derived facts; ``role_variables`` are the variables
@@ -176,9 +235,30 @@ class InteractionDefinition:
     holds_throughout: tuple[str, ...]
     min_duration_frames: int
     source: Path | None = None
+    kind: str = "interaction"
+    #: ``act:except`` conditions: the derived interval minus their union (negation)
+    excepts: tuple[Condition, ...] = ()
+    #: ``act:minDurationSeconds``: converted at evaluation (``ceil(s * rate_hz)`` frames)
+    min_duration_seconds: float | None = None
+    #: simple fluents: the initiation and termination rules, and the value variable
+    initiated: tuple[EventRule, ...] = ()
+    terminated: tuple[EventRule, ...] = ()
+    value_variable: str | None = None
 
     def condition(self, name: str) -> Condition:
-        return next(c for c in self.conditions if c.name == name)
+        return next(c for c in (*self.conditions, *self.excepts) if c.name == name)
+
+    @property
+    def is_fluent(self) -> bool:
+        """Its class is a fluent: maximal intervals per argument tuple."""
+        return self.kind != "interaction"
+
+    def negative_conditions(self) -> tuple[Condition, ...]:
+        """The conditions it depends on negatively (except, notHoldsAt)."""
+        return (
+            *self.excepts,
+            *(c for r in (*self.initiated, *self.terminated) for c in r.holds_not),
+        )
 
 
 @dataclass(frozen=True)
@@ -200,7 +280,7 @@ class PermissionDefinition:
 # --------------------------------------------------------------------------------------------
 
 
-class _Ontology:
+class OntologyIndex:
     """Declared classes and properties and the subclass closure of the loaded graphs."""
 
     def __init__(self, graph: rdflib.Graph) -> None:
@@ -250,6 +330,24 @@ class _Ontology:
         return frozenset(seen)
 
     @functools.cache  # noqa: B019
+    def superclasses(self, iri: str) -> frozenset[str]:
+        """``iri`` and every class above it (the inverse of :meth:`closure`)."""
+        parents: dict[str, set[str]] = getattr(self, "_parents", None) or {}
+        if not parents:
+            for sup, subs in self._children.items():
+                for sub in subs:
+                    parents.setdefault(sub, set()).add(sup)
+            self._parents = parents
+        seen = {iri}
+        todo = [iri]
+        while todo:
+            for c in parents.get(todo.pop(), ()):
+                if c not in seen:
+                    seen.add(c)
+                    todo.append(c)
+        return frozenset(seen)
+
+    @functools.cache  # noqa: B019
     def restricted(self, iri: str) -> tuple[frozenset[str], tuple[tuple[int, str], ...]] | None:
         """For ``iri ≡ B ⊓ ∃p.K ⊓ …`` (p a fluent argument role): (closure of B, ((position,
         K), …)); None if the class has no such definition."""
@@ -292,7 +390,7 @@ def _parse(path: Path) -> rdflib.Graph:
 class _Reader:
     """Reads the definition nodes of one file; every error names the file and definition."""
 
-    def __init__(self, graph: rdflib.Graph, path: Path | None, ontology: _Ontology) -> None:
+    def __init__(self, graph: rdflib.Graph, path: Path | None, ontology: OntologyIndex) -> None:
         self.g, self.path, self.onto = graph, path, ontology
         self.node: URIRef | None = None
 
@@ -372,12 +470,35 @@ class _Reader:
     def condition(self, node, prop) -> Condition:
         kind = qname(prop) + " condition"
         name = self.text(node, ACT.conditionName, kind)
+        quantity = self.one(node, ACT.quantity, kind, required=False)
+        if quantity is not None:
+            return self.quantity_condition(node, name, quantity)
         fact_type = self.iri(node, ACT.factType, kind)
         if fact_type not in self.onto.classes:
             raise self.fail(
                 f"condition {name!r}: undefined fluent type {qname(fact_type)} (act:factType is "
                 "not a class declared in the loaded ontology)"
             )
+        args = self.arguments(node, name)
+        point = self.one(node, ACT.eventOf, kind, required=False)
+        event = None
+        if point is not None:
+            event = _EVENT_POINTS.get(str(point))
+            if event is None:
+                raise self.fail(
+                    f"condition {name!r}: act:eventOf must be act:StartOf or act:EndOf, got "
+                    f"{qname(point)}"
+                )
+        maximal = self.one(node, ACT.maximal, kind, required=False)
+        return Condition(
+            name,
+            fact_type,
+            args,
+            event=event,
+            maximal=bool(maximal.toPython()) if isinstance(maximal, Literal) else False,
+        )
+
+    def arguments(self, node, name: str) -> tuple[Argument, ...]:
         args = []
         for a in self.g.objects(node, ACT.argument):
             role = self.iri(a, ACT.role, f"argument of condition {name!r}")
@@ -388,12 +509,63 @@ class _Reader:
         args.sort(key=lambda a: a.role)
         if len({a.role for a in args}) != len(args):
             raise self.fail(f"condition {name!r} gives a role twice")
-        return Condition(name, fact_type, tuple(args))
+        return tuple(args)
+
+    def quantity_condition(self, node, name: str, quantity) -> Condition:
+        kind = f"quantity condition {name!r}"
+        kinds = {str(k) for k in self.onto.graph.objects(quantity, RDF.type)}
+        if not isinstance(quantity, URIRef) or not kinds & self.onto.closure(str(ACT.Quantity)):
+            raise self.fail(
+                f"condition {name!r}: act:quantity {qname(quantity)} is not an act:Quantity "
+                "declared in the loaded ontology"
+            )
+        if self.one(node, ACT.factType, kind, required=False) is not None:
+            raise self.fail(f"condition {name!r}: give act:quantity or act:factType, not both")
+        bounds = [self.number(node, p, kind) for p in (ACT.atMost, ACT.atLeast)]
+        if bounds == [None, None]:
+            raise self.fail(f"condition {name!r}: a quantity needs act:atMost and/or act:atLeast")
+        if None not in bounds and bounds[1] > bounds[0]:
+            raise self.fail(
+                f"condition {name!r}: act:atLeast {bounds[1]} exceeds act:atMost {bounds[0]} "
+                "(the condition can never hold)"
+            )
+        args = self.arguments(node, name)
+        if {a.role for a in args} != {str(QS.subject), str(QS.object)}:
+            raise self.fail(
+                f"condition {name!r}: a quantity is between qs:subject and qs:object; give both"
+            )
+        return Condition(
+            name,
+            str(quantity),
+            args,
+            quantity=str(quantity),
+            at_most=bounds[0],
+            at_least=bounds[1],
+            unit=self.text(node, ACT.unit, kind, required=False),
+        )
+
+    def number(self, subject, prop, kind: str) -> float | None:
+        value = self.one(subject, prop, kind, required=False)
+        if value is None:
+            return None
+        try:
+            number = float(value.toPython()) if isinstance(value, Literal) else None
+        except (TypeError, ValueError):
+            number = None
+        if number is None or not np.isfinite(number):
+            raise self.fail(f"{qname(prop)} must be a finite number, got {value!r}")
+        return number
+
+    def seconds(self, subject, prop, kind: str) -> float | None:
+        value = self.number(subject, prop, kind)
+        if value is not None and value < 0:
+            raise self.fail(f"{qname(prop)} must not be negative, got {value}")
+        return value
 
     def variables(self) -> Variables:
         classes: dict[str, list[tuple[str, ...]]] = {}
         excluded: dict[str, set[str]] = {}
-        part_of, distinct = [], []
+        part_of, distinct, same, precedes, same_class = [], [], [], [], []
         for c in self.g.objects(self.node, ACT.variableConstraint):
             var = self.text(c, ACT.variable, "variable constraint")
             alternatives = sorted(str(k) for k in self.g.objects(c, ACT.variableClass))
@@ -414,11 +586,25 @@ class _Reader:
                 part_of.append((var, whole))
             for other in sorted(str(w) for w in self.g.objects(c, ACT.distinctFrom)):
                 distinct.append((var, other))
+            for prop, out in (
+                (ACT.sameAs, same),
+                (ACT.precedes, precedes),
+                (ACT.sameClassAs, same_class),
+            ):
+                for other in sorted(str(w) for w in self.g.objects(c, prop)):
+                    if other == var:
+                        raise self.fail(
+                            f"variable {var!r}: {qname(prop)} names the variable itself"
+                        )
+                    out.append((var, other))
         return Variables(
             {v: tuple(a) for v, a in sorted(classes.items())},
             tuple(part_of),
             tuple(distinct),
             {v: tuple(sorted(k)) for v, k in sorted(excluded.items())},
+            tuple(same),
+            tuple(precedes),
+            tuple(same_class),
         )
 
     def temporal(self, names: set[str]) -> tuple[TemporalConstraint, ...]:
@@ -442,15 +628,26 @@ class _Reader:
                     f"temporal constraint {first!r}–{second!r} has no act:allenRelation"
                 )
             gap = self.integer(t, ACT.maxGapFrames, "temporal constraint")
+            gap_s = self.seconds(t, ACT.maxGapSeconds, "temporal constraint")
+            if gap is not None and gap_s is not None:
+                raise self.fail(
+                    f"temporal constraint {first!r}–{second!r}: give act:maxGapFrames or "
+                    "act:maxGapSeconds, not both"
+                )
             unbounded_value = self.one(t, ACT.unbounded, "temporal constraint", required=False)
             unbounded = bool(unbounded_value.toPython()) if unbounded_value is not None else False
-            if rels & {BEFORE, AFTER} and gap is None and not unbounded:
+            if rels & {BEFORE, AFTER} and gap is None and gap_s is None and not unbounded:
                 raise self.fail(
                     f"temporal constraint {first!r}–{second!r} allows before/after without "
                     "act:maxGapFrames (an unbounded before joins every earlier fact; say "
                     "act:unbounded true to allow it)"
                 )
-            out.append(TemporalConstraint(first, second, frozenset(rels), gap, unbounded))
+            if rels <= {BEFORE, AFTER} and (gap == 0 or gap_s == 0) and not unbounded:
+                raise self.fail(
+                    f"temporal constraint {first!r}–{second!r}: before/after with a largest gap "
+                    "of 0 can never hold (before means a gap of at least one frame)"
+                )
+            out.append(TemporalConstraint(first, second, frozenset(rels), gap, unbounded, gap_s))
         return tuple(out)
 
     def check_bound(self, role_vars, variables: Variables, bound: set[str]) -> None:
@@ -465,50 +662,85 @@ class _Reader:
         for part, whole in variables.part_of:
             if part not in derivable:
                 raise self.fail(f"variable {part!r} (act:partOfVariable {whole!r}) is never bound")
-        used = [
-            *role_vars,
-            *variables.constrained(),
-            *(v for pair in variables.distinct for v in pair),
-        ]
+        used = [*role_vars, *variables.constrained(), *variables.related()]
         for var in used:
             if var not in derivable:
                 raise self.fail(
                     f"variable {var!r} is not bound by any condition or act:partOfVariable link"
                 )
 
-    def interaction(self) -> InteractionDefinition:
-        defines = self.defined_class()
-        roles, role_vars = self.roles()
-        conditions = tuple(
+    def conditions_of(self, prop, kind: str) -> tuple[Condition, ...]:
+        return tuple(
             sorted(
-                (
-                    self.condition(c, ACT.condition)
-                    for c in self.g.objects(self.node, ACT.condition)
-                ),
+                (self.condition(c, prop) for c in self.g.objects(self.node, prop)),
                 key=lambda c: c.name,
             )
         )
+
+    def durations(self) -> tuple[int, float | None]:
+        frames = self.integer(self.node, ACT.minDurationFrames, "definition")
+        seconds = self.seconds(self.node, ACT.minDurationSeconds, "definition")
+        if frames is not None and seconds is not None:
+            raise self.fail("give act:minDurationFrames or act:minDurationSeconds, not both")
+        return frames or 0, seconds
+
+    def check_names(self, conditions) -> set[str]:
+        names = [c.name for c in conditions]
+        if len(set(names)) != len(names):
+            dup = sorted({n for n in names if names.count(n) > 1})
+            raise self.fail(f"two conditions have the same act:conditionName {dup[0]!r}")
+        return set(names)
+
+    def check_events(self, conditions, where: str) -> None:
+        """Event points are only meaningful where a rule asks for an event."""
+        for c in conditions:
+            if c.event is not None:
+                raise self.fail(
+                    f"condition {c.name!r}: act:eventOf is only allowed on the act:event of an "
+                    f"act:initiatedBy / act:terminatedBy rule, not in {where}"
+                )
+
+    def interaction(self, kind: str = "interaction") -> InteractionDefinition:
+        defines = self.defined_class()
+        roles, role_vars = self.roles()
+        conditions = self.conditions_of(ACT.condition, "condition")
+        excepts = self.conditions_of(EXCEPT, "except")
         if not conditions:
             raise self.fail("no act:condition")
-        names = {c.name for c in conditions}
-        if len(names) != len(conditions):
-            raise self.fail("two conditions have the same act:conditionName")
+        names = self.check_names((*conditions, *excepts))
+        self.check_events((*conditions, *excepts), "act:condition or act:except")
         variables = self.variables()
         self.check_bound(role_vars, variables, {v for c in conditions for v in c.variables})
         temporal = self.temporal(names)
+        for t in temporal:
+            for n in (t.first, t.second):
+                if any(e.name == n for e in excepts):
+                    raise self.fail(
+                        f"act:temporalConstraint names the act:except condition {n!r}; an "
+                        "except condition is subtracted, it has no interval of its own"
+                    )
         begins = self.text(self.node, ACT.beginsWith, "definition", required=False)
         ends = self.text(self.node, ACT.endsWith, "definition", required=False)
         ends_at = self.text(self.node, ACT.endsAtBeginningOf, "definition", required=False)
         throughout = tuple(sorted(str(v) for v in self.g.objects(self.node, ACT.holdsThroughout)))
+        positive = {c.name for c in conditions}
         for prop, value in (
             ("act:beginsWith", begins),
             ("act:endsWith", ends),
             ("act:endsAtBeginningOf", ends_at),
             *(("act:holdsThroughout", v) for v in throughout),
         ):
-            if value is not None and value not in names:
-                raise self.fail(_unknown_interval(value, prop, names))
-        if throughout:
+            if value is not None and value not in positive:
+                raise self.fail(_unknown_interval(value, prop, positive))
+        if kind == "fluent":
+            if temporal or begins or ends or ends_at:
+                raise self.fail(
+                    "an act:FluentDefinition is pointwise: it holds where all its conditions "
+                    "hold; act:temporalConstraint, act:beginsWith, act:endsWith and "
+                    "act:endsAtBeginningOf belong to act:InteractionDefinition"
+                )
+            throughout = throughout or tuple(sorted(positive))
+        elif throughout:
             if begins or ends or ends_at:
                 raise self.fail("act:holdsThroughout excludes act:beginsWith/act:endsWith")
         elif begins is None or (ends is None) == (ends_at is None):
@@ -516,7 +748,7 @@ class _Reader:
                 "the interval needs act:beginsWith and one of act:endsWith, "
                 "act:endsAtBeginningOf (or act:holdsThroughout)"
             )
-        minimum = self.integer(self.node, ACT.minDurationFrames, "definition") or 0
+        minimum, minimum_s = self.durations()
         return InteractionDefinition(
             str(self.node),
             defines,
@@ -531,6 +763,97 @@ class _Reader:
             throughout,
             minimum,
             self.path,
+            kind=kind,
+            excepts=excepts,
+            min_duration_seconds=minimum_s,
+        )
+
+    def rule(self, node, prop) -> EventRule:
+        label = qname(prop) + " rule"
+        event_node = self.one(node, ACT.event, label)
+        event = self.condition(event_node, ACT.event)
+        instant = str(ACT.InstantEvent) in self.onto.superclasses(event.fact_type)
+        if event.event is None:
+            if not instant:
+                raise self.fail(
+                    f"the event {event.name!r} of an {qname(prop)} rule is neither an "
+                    f"act:InstantEvent class nor marked act:eventOf act:StartOf / act:EndOf "
+                    f"({qname(event.fact_type)} is a fluent: say which of its time points)"
+                )
+            event = Condition(event.name, event.fact_type, event.arguments, event="instant")
+        holds = tuple(
+            sorted(
+                (self.condition(c, ACT.holdsAt) for c in self.g.objects(node, ACT.holdsAt)),
+                key=lambda c: c.name,
+            )
+        )
+        holds_not = tuple(
+            sorted(
+                (self.condition(c, ACT.notHoldsAt) for c in self.g.objects(node, ACT.notHoldsAt)),
+                key=lambda c: c.name,
+            )
+        )
+        self.check_events((*holds, *holds_not), "act:holdsAt or act:notHoldsAt")
+        for c in (*holds, *holds_not):
+            if str(ACT.InstantEvent) in self.onto.superclasses(c.fact_type):
+                raise self.fail(
+                    f"condition {c.name!r}: {qname(c.fact_type)} is an instantaneous event; it "
+                    "happens, it does not hold (use it as the act:event)"
+                )
+        return EventRule(event, holds, holds_not)
+
+    def simple_fluent(self) -> InteractionDefinition:
+        defines = self.defined_class()
+        roles, role_vars = self.roles()
+        initiated = tuple(
+            self.rule(r, ACT.initiatedBy) for r in self.g.objects(self.node, ACT.initiatedBy)
+        )
+        terminated = tuple(
+            self.rule(r, ACT.terminatedBy) for r in self.g.objects(self.node, ACT.terminatedBy)
+        )
+        initiated = tuple(sorted(initiated, key=lambda r: r.event.name))
+        terminated = tuple(sorted(terminated, key=lambda r: r.event.name))
+        if not initiated:
+            raise self.fail("a simple fluent needs at least one act:initiatedBy rule")
+        value = self.text(self.node, ACT.valueVariable, "definition", required=False)
+        if value is not None and value not in role_vars:
+            raise self.fail(
+                f"act:valueVariable {value!r} is not one of the role variables {list(role_vars)}"
+            )
+        conditions = tuple(c for r in (*initiated, *terminated) for c in r.conditions)
+        self.check_names(conditions)
+        variables = self.variables()
+        for r in (*initiated, *terminated):
+            bound = {v for c in (r.event, *r.holds) for v in c.variables}
+            # notHoldsAt variables not bound positively are existential: not needed here
+            needed = role_vars if r in initiated else tuple(v for v in role_vars if v != value)
+            missing = [v for v in needed if v not in bound]
+            if missing:
+                raise self.fail(
+                    f"variable {missing[0]!r} is not bound by the event or the act:holdsAt "
+                    f"conditions of the rule of event {r.event.name!r}"
+                )
+        self.check_bound((), variables, {v for c in conditions for v in c.variables})
+        minimum, minimum_s = self.durations()
+        return InteractionDefinition(
+            str(self.node),
+            defines,
+            roles,
+            role_vars,
+            conditions,
+            (),
+            variables,
+            None,
+            None,
+            None,
+            (),
+            minimum,
+            self.path,
+            kind="simple",
+            min_duration_seconds=minimum_s,
+            initiated=initiated,
+            terminated=terminated,
+            value_variable=value,
         )
 
     def permission(self) -> PermissionDefinition:
@@ -581,7 +904,7 @@ class RuleSet:
     permissions: tuple[PermissionDefinition, ...]
     strata: tuple[tuple[InteractionDefinition, ...], ...]
     cyclic: tuple[bool, ...]
-    ontology: _Ontology = field(repr=False)
+    ontology: OntologyIndex = field(repr=False)
     files: tuple[Path, ...] = ()
 
     @property
@@ -630,7 +953,7 @@ def load_definitions(*extra: Path | str, ontology: Sequence[Path | str] | None =
     union = rdflib.Graph()
     for _, g in graphs:
         union += g
-    onto = _Ontology(union)
+    onto = OntologyIndex(union)
     definitions: list[InteractionDefinition] = []
     permissions: list[PermissionDefinition] = []
     for path, g in graphs:
@@ -638,6 +961,12 @@ def load_definitions(*extra: Path | str, ontology: Sequence[Path | str] | None =
         for node in sorted(g.subjects(RDF.type, ACT.InteractionDefinition)):
             reader.node = node
             definitions.append(reader.interaction())
+        for node in sorted(g.subjects(RDF.type, ACT.FluentDefinition)):
+            reader.node = node
+            definitions.append(reader.interaction("fluent"))
+        for node in sorted(g.subjects(RDF.type, ACT.SimpleFluentDefinition)):
+            reader.node = node
+            definitions.append(reader.simple_fluent())
         for node in sorted(g.subjects(RDF.type, ACT.PermissionDefinition)):
             reader.node = node
             permissions.append(reader.permission())
@@ -649,15 +978,93 @@ def load_definitions(*extra: Path | str, ontology: Sequence[Path | str] | None =
                 f"{d.source}: definition <{d.iri}>: its roles differ from those of another "
                 f"definition of {qname(d.defines)}"
             )
+    _check_union_on_class(graphs)
+    kinds: dict[str, InteractionDefinition] = {}
     for d in definitions:
-        _check_roles(d, d.conditions, roles_by_class, onto)
+        other = kinds.setdefault(d.defines, d)
+        if other.kind != d.kind:
+            raise DefinitionError(
+                f"{d.source}: definition <{d.iri}>: {qname(d.defines)} is defined by a {d.kind} "
+                f"definition here and by a {other.kind} definition <{other.iri}> "
+                f"({other.source}); a class has definitions of one kind"
+            )
+    produced = _producible(definitions, onto)
+    for d in definitions:
+        _check_roles(d, (*d.conditions, *d.excepts), roles_by_class, onto)
+        _check_definition(d, produced, onto)
+    for p in permissions:
+        for c in (*p.blocked_by, *p.unless):
+            _check_produced(p, c, produced, onto)
     for p in permissions:
         _check_roles(p, (*p.blocked_by, *p.unless), roles_by_class, onto)
     strata, cyclic = _stratify(definitions, onto)
     return RuleSet(tuple(definitions), tuple(permissions), strata, cyclic, onto, tuple(paths))
 
 
-def _check_roles(definition, conditions, roles_by_class, onto: _Ontology) -> None:
+def _check_union_on_class(graphs) -> None:
+    for path, g in graphs:
+        for cls in sorted(g.subjects(OWL.unionOf, None)):
+            if isinstance(cls, URIRef):
+                raise DefinitionError(
+                    f"{path}: class {qname(cls)} has owl:unionOf written on the class itself; "
+                    f"write {qname(cls)} owl:equivalentClass [ owl:unionOf ( … ) ] (as written, "
+                    "its members are not its subclasses and a condition on it never matches)"
+                )
+
+
+#: Classes whose facts come from outside the definitions: inputs and the plan.
+_INPUT_ROOTS = (str(ACT.InputFluent), str(ACT.InstantEvent))
+
+
+def _producible(definitions, onto: OntologyIndex) -> frozenset[str]:
+    """Classes some fact can have: the relations of the calculi (members of an
+    ``owl:disjointUnionOf``, and every class with a ``qs:shortName``, the calculus's name for
+    it), the fluents the grounding computes besides (``act:GroundedFluent``), input classes,
+    and the classes the definitions derive."""
+    g = onto.graph
+    out: set[str] = {d.defines for d in definitions}
+    out.update(str(c) for c in g.subjects(QS.shortName, None) if isinstance(c, URIRef))
+    for _, head in g.subject_objects(OWL.disjointUnionOf):
+        out.update(str(m) for m in Collection(g, head) if isinstance(m, URIRef))
+    for root in (*_INPUT_ROOTS, str(ACT.GroundedFluent)):
+        out.update(onto.closure(root))
+    return frozenset(out)
+
+
+def _check_produced(d, c: Condition, produced: frozenset[str], onto: OntologyIndex) -> None:
+    if c.quantity is not None:
+        return
+    below = onto.closure(c.fact_type)
+    restricted = onto.restricted(c.fact_type)
+    if restricted is not None:
+        below = below | restricted[0]
+    if not below & produced:
+        raise DefinitionError(
+            f"{d.source}: definition <{d.iri}>: condition {c.name!r}: nothing produces "
+            f"{qname(c.fact_type)} or a subclass (no calculus relation, no definition, no input "
+            "class): the condition would never match. Define it, or declare it an input with "
+            "rdfs:subClassOf act:InputFluent (or act:InstantEvent for an instantaneous event)"
+        )
+
+
+def _check_definition(d: InteractionDefinition, produced, onto: OntologyIndex) -> None:
+    for c in (*d.conditions, *d.excepts):
+        _check_produced(d, c, produced, onto)
+    if d.kind == "simple" and not d.terminated and d.value_variable is None:
+        raise DefinitionError(
+            f"{d.source}: definition <{d.iri}>: the simple fluent {qname(d.defines)} cannot "
+            "terminate: it has no act:terminatedBy rule and no act:valueVariable (once "
+            "initiated it would hold forever)"
+        )
+    if d.temporal:
+        reason = allen_contradiction([(t.first, t.second, t.relations) for t in d.temporal])
+        if reason is not None:
+            raise DefinitionError(
+                f"{d.source}: definition <{d.iri}>: contradictory Allen constraints: {reason}"
+            )
+
+
+def _check_roles(definition, conditions, roles_by_class, onto: OntologyIndex) -> None:
     for c in conditions:
         defined = [k for k in roles_by_class if k in onto.closure(c.fact_type)]
         allowed = set(FLUENT_ROLES)
@@ -676,10 +1083,11 @@ def _check_roles(definition, conditions, roles_by_class, onto: _Ontology) -> Non
                 )
 
 
-def _depends(d: InteractionDefinition, e: InteractionDefinition, onto: _Ontology) -> list[str]:
-    """Names of the conditions of ``d`` that can match facts derived by ``e``."""
+def _depends(d: InteractionDefinition, e: InteractionDefinition, onto: OntologyIndex) -> list[str]:
+    """Names of the conditions of ``d`` (positive or negative) that can match facts derived
+    by ``e``."""
     out = []
-    for c in d.conditions:
+    for c in (*d.conditions, *d.excepts):
         hit = e.defines in onto.closure(c.fact_type)
         restricted = onto.restricted(c.fact_type)
         if restricted is not None and e.defines in restricted[0]:
@@ -725,10 +1133,19 @@ def _progress(d: InteractionDefinition, name: str) -> bool:
 
 
 def _stratify(definitions, onto):
+    """Strata: the strongly connected components of "uses a class another definition derives"
+    (positively or negatively), in dependency order; the definitions of one fluent class are
+    kept in one stratum (their intervals are united). A component with a dependency inside is
+    a cycle: refused when it goes through a fluent definition or a negative condition, else
+    accepted only with progress (docs/interactions.md)."""
     n = len(definitions)
-    edges = {
+    uses = {
         i: [j for j in range(n) if _depends(definitions[i], definitions[j], onto)] for i in range(n)
     }
+    edges = {i: list(uses[i]) for i in range(n)}
+    for i, d in enumerate(definitions):  # one fluent class, one stratum
+        if d.is_fluent:
+            edges[i] += [j for j, e in enumerate(definitions) if j != i and e.defines == d.defines]
     index, low, on_stack, stack, sccs = {}, {}, set(), [], []
     counter = [0]
 
@@ -758,31 +1175,48 @@ def _stratify(definitions, onto):
             visit(v)
     strata, cyclic = [], []
     for scc in sccs:
-        is_cycle = len(scc) > 1 or scc[0] in edges[scc[0]]
+        members = set(scc)
+        is_cycle = any(j in members for i in scc for j in uses[i])
         if is_cycle:
-            members = set(scc)
-            for i in scc:
-                d = definitions[i]
-                for j in edges[i]:
-                    if j not in members:
-                        continue
-                    for name in _depends(d, definitions[j], onto):
-                        if not _progress(d, name):
-                            cycle = " → ".join(
-                                [
-                                    *(qname(definitions[k].defines) for k in scc),
-                                    qname(definitions[scc[0]].defines),
-                                ]
-                            )
-                            files = ", ".join(
-                                f"<{definitions[k].iri}> ({definitions[k].source})" for k in scc
-                            )
-                            raise DefinitionError(
-                                f"{d.source}: definition <{d.iri}>: cyclic without progress: "
-                                f"{cycle}; condition {name!r} of {qname(d.defines)} uses the "
-                                "cycle's own output but the derived interval does not strictly "
-                                f"contain or follow it (definitions on the cycle: {files})"
-                            )
+            _check_cycle(definitions, scc, uses, onto)
         strata.append(tuple(definitions[i] for i in scc))
         cyclic.append(is_cycle)
     return tuple(strata), tuple(cyclic)
+
+
+def _check_cycle(definitions, scc, uses, onto) -> None:
+    members = set(scc)
+    cycle = " → ".join(
+        [*(qname(definitions[k].defines) for k in scc), qname(definitions[scc[0]].defines)]
+    )
+    files = ", ".join(f"<{definitions[k].iri}> ({definitions[k].source})" for k in scc)
+    for i in scc:
+        d = definitions[i]
+        negative = {c.name for c in d.negative_conditions()}
+        for j in uses[i]:
+            if j not in members:
+                continue
+            for name in _depends(d, definitions[j], onto):
+                if name in negative:
+                    reason = (
+                        f"negates itself: condition {name!r} "
+                        f"({qname(d.condition(name).fact_type)}) is negated and depends on "
+                        "the definition's own output (negation must be stratified)"
+                    )
+                elif d.is_fluent or definitions[j].is_fluent:
+                    reason = (
+                        f"cyclic through a fluent definition: condition {name!r} uses the "
+                        "cycle's own output (fluent definitions must not be cyclic, as in RTEC)"
+                    )
+                elif not _progress(d, name):
+                    reason = (
+                        f"cyclic without progress: condition {name!r} of {qname(d.defines)} uses "
+                        "the cycle's own output but the derived interval does not strictly "
+                        "contain or follow it"
+                    )
+                else:
+                    continue
+                raise DefinitionError(
+                    f"{d.source}: definition <{d.iri}>: {reason}; cycle {cycle} "
+                    f"(definitions on the cycle: {files})"
+                )

@@ -42,7 +42,9 @@ the conditions matched and joined (vectorised: numpy sorting and ``searchsorted`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -55,19 +57,14 @@ from kg.grounding.rules.definitions import (
     PermissionDefinition,
     RuleSet,
     TemporalConstraint,
-    Variables,
     load_definitions,
     qname,
 )
-from kg.grounding.rules.matching import (
-    Matcher,
-    Matches,
-    concat_facts,
-    dense_key,
-    join_condition,
-    joint_keys,
-)
-from kg.grounding.time.allen_lists import allen_satisfied
+from kg.grounding.rules.inertia import simple_fluent_rows
+from kg.grounding.rules.matching import Matcher, concat_facts, dense_key
+from kg.grounding.rules.patterns import Rows, match_pattern
+from kg.grounding.rules.quantities import QuantitySeries
+from kg.grounding.rules.row_sets import SHARES_TIME, drop_short, merge_rows, subtract_excepts
 
 __all__ = [
     "Argument",
@@ -79,9 +76,13 @@ __all__ = [
     "RuleSet",
     "TemporalConstraint",
     "concat_facts",
+    "condition_names",
     "describe",
     "evaluate",
+    "frames_at_least",
+    "frames_at_most",
     "load_definitions",
+    "resolve",
 ]
 
 
@@ -105,6 +106,11 @@ class Evaluation:
     grounding: Grounding
     definition_of: tuple[str, ...]
     iterations: int
+    #: the threshold runs of quantity conditions, as facts (grounding may point at them)
+    measured: Facts | None = None
+    #: what the evaluation used: rate, data end, per definition the durations and gaps in
+    #: frames (and the seconds they came from), the quantity thresholds
+    parameters: Mapping[str, object] = field(default_factory=dict)
 
     def of_type(self, class_iri: str) -> np.ndarray:
         """Row indices of the derived facts of this class, in (begin, end) order."""
@@ -126,8 +132,9 @@ class _Accumulator:
         self.ground: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self.seen: dict[int, tuple[np.ndarray, ...]] = {}
 
-    def add(self, type_index: int, args, begin, end, open_, definition: str, grounding) -> Facts:
-        """Add the rows not derived before; returns them as Facts (possibly empty)."""
+    def add(self, type_index: int, args, begin, end, open_, definition, grounding) -> Facts:
+        """Add the rows not derived before; returns them as Facts (possibly empty).
+        ``definition``: the IRI of the definition that derived them, or one per row."""
         n_new = begin.shape[0]
         old = self.seen.get(type_index)
         if old is None:
@@ -175,11 +182,22 @@ class _Accumulator:
         keep = new_id[g_row] >= 0
         self.ground.append((new_id[g_row[keep]], g_src[keep], g_cond[keep]))
         self.chunks.append(facts)
-        self.def_iris.extend([definition] * n)
+        if isinstance(definition, str):
+            self.def_iris.extend([definition] * n)
+        else:
+            self.def_iris.extend(definition[i] for i in fresh.tolist())
         return facts
 
 
-def evaluate(rules: RuleSet, facts: Facts, entities: EntityTable) -> Evaluation:
+def evaluate(
+    rules: RuleSet,
+    facts: Facts,
+    entities: EntityTable,
+    *,
+    quantities: Sequence[QuantitySeries] = (),
+    rate_hz: float | None = None,
+    n_frames: int | None = None,
+) -> Evaluation:
     """Derive every occurrence of every definition in ``rules`` from ``facts``, to a fixpoint.
 
     Parameters
@@ -190,6 +208,14 @@ def evaluate(rules: RuleSet, facts: Facts, entities: EntityTable) -> Evaluation:
         Fluent intervals (and any facts given as input); entity indices into ``entities``.
     entities : EntityTable
         Names, classes (for class constraints, by subclass closure) and part-of links.
+    quantities : sequence of QuantitySeries
+        Measured series for quantity conditions (``act:quantity``, per-definition thresholds).
+    rate_hz : float, optional
+        Frames per second, to convert durations and gaps given in seconds; required when a
+        definition uses seconds.
+    n_frames : int, optional
+        The end of the data (open facts and open simple fluents end there); default: the
+        largest end of ``facts``.
 
     Returns
     -------
@@ -218,26 +244,57 @@ def evaluate(rules: RuleSet, facts: Facts, entities: EntityTable) -> Evaluation:
     """
     if len(facts) and facts.args.max(initial=-1) >= len(entities.names):
         raise ValueError("evaluate: facts refer to entity indices beyond the entity table")
-    matcher = Matcher(rules, entities)
+    resolved, parameters = resolve(rules, rate_hz)
+    data_end = int(n_frames) if n_frames is not None else int(facts.end.max(initial=0))
+    parameters["n_frames"] = data_end
+    matcher = Matcher(rules, entities, quantities)
     matcher.add(facts)
     types = rules.defined_classes
     first_id = int(facts.fact_id.max()) + 1 if len(facts) else 0
     acc = _Accumulator(types, first_id, len(entities.names))
-    names = tuple(dict.fromkeys(c.name for d in rules.definitions for c in d.conditions))
+    names = condition_names(rules)
     iterations = 0
+
+    def add(cls: str, rows: Rows, iris) -> int:
+        if len(rows) == 0:
+            return 0
+        added = acc.add(
+            types.index(cls), rows.args, rows.begin, rows.end, rows.open, iris, rows.grounding
+        )
+        if len(added):
+            matcher.add(added)
+        return len(added)
+
     for stratum, cyclic in zip(rules.strata, rules.cyclic, strict=True):
         while True:
             iterations += 1
             new = 0
-            for d in stratum:
-                out = _evaluate_one(d, matcher, names)
-                if out is None:
+            fluents: dict[str, list[tuple[InteractionDefinition, Rows]]] = {}
+            simple: dict[str, list[InteractionDefinition]] = {}
+            for d in (resolved[x.iri] for x in stratum):
+                if d.kind == "simple":
+                    simple.setdefault(d.defines, []).append(d)
                     continue
-                args, begin, end, open_, grounding = out
-                added = acc.add(types.index(d.defines), args, begin, end, open_, d.iri, grounding)
-                if len(added):
-                    matcher.add(added)
-                    new += len(added)
+                rows = match_pattern(d, matcher, names)
+                if rows is None:
+                    continue
+                rows = subtract_excepts(rows, d.excepts, d.variables, matcher, names)
+                if d.kind == "fluent":
+                    fluents.setdefault(d.defines, []).append((d, rows))
+                    continue
+                new += add(d.defines, drop_short(rows, d.min_duration_frames), d.iri)
+            for cls, parts in fluents.items():
+                merged = merge_rows([r for _, r in parts], len(entities.names))
+                shortest = max(d.min_duration_frames for d, _ in parts)
+                new += add(cls, drop_short(merged, shortest), parts[0][0].iri)
+            for cls, defs in simple.items():
+                out = simple_fluent_rows(defs, matcher, names, data_end)
+                if out is not None:
+                    rows, iris = out
+                    shortest = max(d.min_duration_frames for d in defs)
+                    keep = rows.open | (rows.end - rows.begin >= max(shortest, 1))
+                    iris = [i for i, k in zip(iris, keep, strict=True) if k]
+                    new += add(cls, drop_short(rows, shortest), iris)
             if not cyclic or new == 0:
                 break
     derived = concat_facts(*acc.chunks) if acc.chunks else _empty_facts(types)
@@ -246,12 +303,107 @@ def evaluate(rules: RuleSet, facts: Facts, entities: EntityTable) -> Evaluation:
         g = [np.concatenate([x[i] for x in acc.ground]) for i in range(3)]
     else:
         g = [np.zeros(0, np.int64)] * 3
+    measured = concat_facts(*matcher.measured) if matcher.measured else None
     return Evaluation(
         derived,
         Grounding(g[0], g[1], g[2].astype(np.int32), names),
         tuple(acc.def_iris),
         iterations,
+        measured,
+        parameters,
     )
+
+
+def condition_names(rules: RuleSet) -> tuple[str, ...]:
+    """Every condition name of the rule set (positive, negated, events), numbered in the
+    grounding of an :class:`Evaluation`."""
+    return tuple(
+        dict.fromkeys(c.name for d in rules.definitions for c in (*d.conditions, *d.excepts))
+    )
+
+
+def frames_at_least(seconds: float, rate_hz: float) -> int:
+    """The least whole number of frames lasting at least ``seconds`` (``ceil``; a tolerance
+    of 1e-9 frame keeps 0.5 s at 30 Hz 15 frames, not 16).
+
+    >>> frames_at_least(0.5, 25), frames_at_least(0.5, 30)
+    (13, 15)
+    """
+    return math.ceil(seconds * rate_hz - 1e-9)
+
+
+def frames_at_most(seconds: float, rate_hz: float) -> int:
+    """The most whole frames within ``seconds`` (``floor``, same tolerance).
+
+    >>> frames_at_most(3, 25), frames_at_most(0.1, 30)
+    (75, 3)
+    """
+    return math.floor(seconds * rate_hz + 1e-9)
+
+
+def resolve(
+    rules: RuleSet, rate_hz: float | None
+) -> tuple[dict[str, InteractionDefinition], dict[str, object]]:
+    """Each definition ready to evaluate: durations and gaps in seconds converted to frames at
+    ``rate_hz``, a fluent definition's conditions constrained to share time pairwise (so the
+    join is driven by time, not a product per key); and the parameters used.
+
+    Raises
+    ------
+    ValueError
+        If a definition gives seconds and ``rate_hz`` is None or not positive.
+    """
+    if rate_hz is not None and not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise ValueError(f"rate_hz must be a positive number of frames per second, got {rate_hz}")
+    out: dict[str, InteractionDefinition] = {}
+    used: dict[str, object] = {"rate_hz": rate_hz}
+    per_definition: dict[str, dict[str, object]] = {}
+
+    def need_rate(d: InteractionDefinition, what: str) -> float:
+        if rate_hz is None:
+            raise ValueError(
+                f"{d.source}: definition <{d.iri}> gives {what} in seconds; evaluating it needs "
+                "the frame rate (rate_hz, the recording's frames per second)"
+            )
+        return rate_hz
+
+    for d in rules.definitions:
+        record: dict[str, object] = {}
+        if d.min_duration_seconds is not None:
+            frames = frames_at_least(d.min_duration_seconds, need_rate(d, "a minimum duration"))
+            record["minDurationSeconds"] = d.min_duration_seconds
+            d = replace(d, min_duration_frames=frames)
+        if d.min_duration_frames:
+            record["minDurationFrames"] = d.min_duration_frames
+        temporal = []
+        for t in d.temporal:
+            if t.max_gap_seconds is not None:
+                frames = frames_at_most(t.max_gap_seconds, need_rate(d, "a gap"))
+                record[f"maxGapSeconds {t.first}-{t.second}"] = t.max_gap_seconds
+                t = replace(t, max_gap_frames=frames)
+            if t.max_gap_frames is not None:
+                record[f"maxGapFrames {t.first}-{t.second}"] = t.max_gap_frames
+            temporal.append(t)
+        if d.kind == "fluent":
+            names = [c.name for c in d.conditions]
+            temporal += [
+                TemporalConstraint(a, b, SHARES_TIME)
+                for i, a in enumerate(names)
+                for b in names[i + 1 :]
+            ]
+        for c in (*d.conditions, *d.excepts):
+            if c.quantity is not None:
+                record[f"threshold {c.name}"] = {
+                    "quantity": c.quantity,
+                    "atLeast": c.at_least,
+                    "atMost": c.at_most,
+                    "unit": c.unit,
+                }
+        out[d.iri] = replace(d, temporal=tuple(temporal))
+        if record:
+            per_definition[d.iri] = record
+    used["definitions"] = per_definition
+    return out, used
 
 
 def _fields(f: Facts, types: tuple[str, ...]):
@@ -270,177 +422,6 @@ def _empty_facts(types: tuple[str, ...]) -> Facts:
         np.zeros(0, bool),
         np.zeros(0, np.int64),
     )
-
-
-def _join_order(d: InteractionDefinition, rels: dict[str, Matches]) -> list[str]:
-    linked: dict[str, set[str]] = {c.name: set() for c in d.conditions}
-    for t in d.temporal:
-        linked[t.first].add(t.second)
-        linked[t.second].add(t.first)
-    order = [min(rels, key=lambda n: (len(rels[n]), n))]
-    while len(order) < len(rels):
-        done = set(order)
-        bound = {v for n in order for v in rels[n].cols}
-        rest = [n for n in rels if n not in done]
-
-        def rank(n: str, done=done, bound=bound) -> tuple:
-            temporal = bool(linked[n] & done)
-            shared = bool(set(rels[n].cols) & bound)
-            return (not temporal, not shared, len(rels[n]), n)
-
-        order.append(min(rest, key=rank))
-    return order
-
-
-def _evaluate_one(d: InteractionDefinition, matcher: Matcher, names: tuple[str, ...]):
-    rels = {c.name: matcher.match(c, d.variables) for c in d.conditions}
-    if any(len(r) == 0 for r in rels.values()):
-        return None
-    order = _join_order(d, rels)
-    n_ent = matcher.n
-    # the state: one row per partial match; per condition the row index into its relation
-    first = order[0]
-    # the variables' columns are gathered lazily: variable -> the condition it was first bound by
-    src = dict.fromkeys(rels[first].cols, first)
-    idx = {first: np.arange(len(rels[first]))}
-
-    def col(v):
-        return rels[src[v]].cols[v][idx[src[v]]]
-
-    applied: set[int] = set()
-    for name in order[1:]:
-        rel = rels[name]
-        shared = sorted(set(src) & set(rel.cols))
-        if shared:
-            lkey, rkey = joint_keys([col(v) for v in shared], [rel.cols[v] for v in shared], n_ent)
-        else:
-            lkey = np.zeros(next(iter(idx.values())).shape[0], np.int64)
-            rkey = np.zeros(len(rel), np.int64)
-        # one temporal constraint to an already joined condition drives the join
-        drive = None
-        for k, t in enumerate(d.temporal):
-            other = t.first if t.second == name else t.second if t.first == name else None
-            if other in idx:
-                drive = (k, t, other)
-                break
-        if drive is None:
-            ia, ib = join_condition((lkey, None, None, None), (rkey, None, None, None), None)
-        else:
-            k, t, other = drive
-            o = rels[other]
-            oi = idx[other]
-            ia, ib = join_condition(
-                (lkey, o.begin[oi], o.end[oi], o.open[oi]),
-                (rkey, rel.begin, rel.end, rel.open),
-                t.relations_from(other),
-                t.max_gap_frames,
-                t.unbounded,
-            )
-            applied.add(k)
-        for v in rel.cols:
-            src.setdefault(v, name)
-        idx = {n: i[ia] for n, i in idx.items()}
-        idx[name] = ib
-        # the remaining constraints between joined conditions are filters
-        keep = None
-        for k, t in enumerate(d.temporal):
-            if k in applied or t.first not in idx or t.second not in idx:
-                continue
-            a, b = rels[t.first], rels[t.second]
-            ai, bi = idx[t.first], idx[t.second]
-            ok = allen_satisfied(
-                a.begin[ai],
-                a.end[ai],
-                a.open[ai],
-                b.begin[bi],
-                b.end[bi],
-                b.open[bi],
-                t.relations,
-                None if t.unbounded else t.max_gap_frames,
-            )
-            keep = ok if keep is None else keep & ok
-            applied.add(k)
-        if keep is not None:
-            idx = {n: i[keep] for n, i in idx.items()}
-        if idx[name].size == 0:
-            return None
-    m = next(iter(idx.values())).shape[0]
-    keep = np.ones(m, dtype=bool)
-    cols = {v: col(v) for v in src}
-    cols, keep = _apply_variable_constraints(d.variables, cols, keep, matcher)
-
-    # the derived interval
-    def iv(n):
-        r, i = rels[n], idx[n]
-        return r.begin[i], r.end[i], r.open[i]
-
-    if d.holds_throughout:
-        bs, es, os_ = zip(*(iv(n) for n in d.holds_throughout), strict=True)
-        begin = np.max(np.stack(bs), axis=0)
-        ends = np.stack(es)
-        end = ends.min(axis=0)
-        open_ = np.all(np.where(ends == end, np.stack(os_), True), axis=0)
-    else:
-        begin = iv(d.begins_with)[0]
-        if d.ends_with is not None:
-            _, end, open_ = iv(d.ends_with)
-        else:
-            end = iv(d.ends_at_beginning_of)[0]
-            open_ = np.zeros(m, dtype=bool)
-    keep &= end > begin
-    if d.min_duration_frames:
-        keep &= end - begin >= d.min_duration_frames
-    rows = np.flatnonzero(keep)
-    if rows.size == 0:
-        return None
-    args = np.full((rows.size, MAX_ARGS), NO_ARG, dtype=np.int64)
-    for p, v in enumerate(d.role_variables):
-        args[:, p] = cols[v][rows]
-    g_rows, g_src, g_cond = [], [], []
-    local = np.arange(rows.size)
-    for c in d.conditions:
-        r = rels[c.name]
-        sub = r.take(idx[c.name][rows])
-        lr, src = sub.sources(local)
-        g_rows.append(lr)
-        g_src.append(src)
-        g_cond.append(np.full(lr.shape, names.index(c.name), np.int64))
-    grounding = (np.concatenate(g_rows), np.concatenate(g_src), np.concatenate(g_cond))
-    return args, begin[rows], end[rows], open_[rows], grounding
-
-
-def _apply_variable_constraints(variables: Variables, cols, keep, matcher: Matcher):
-    """Bind wholes from parts (nearest ancestor meeting the whole's class constraints), then
-    check part-of, class and distinctness constraints. Returns (cols, keep)."""
-    anc = matcher.ancestors
-    pending = [(p, w) for p, w in variables.part_of]
-    progress = True
-    while pending and progress:
-        progress = False
-        for p, w in list(pending):
-            if p not in cols:
-                continue
-            cand = anc[np.maximum(cols[p], 0)]
-            cand = np.where((cols[p] >= 0)[:, None], cand, -1)
-            if w in cols:
-                keep &= (cand == cols[w][:, None]).any(axis=1)
-            else:
-                mask = matcher.var_mask(variables, w)
-                ok = cand >= 0
-                if mask is not None:
-                    ok &= mask[cand]
-                pick = np.argmax(ok, axis=1)
-                cols[w] = np.where(ok.any(axis=1), cand[np.arange(cand.shape[0]), pick], -1)
-                keep &= cols[w] >= 0
-            pending.remove((p, w))
-            progress = True
-    for var in variables.constrained():
-        mask = matcher.var_mask(variables, var)
-        if var in cols and mask is not None:
-            keep &= mask[cols[var]]
-    for a, b in variables.distinct:
-        keep &= cols[a] != cols[b]
-    return cols, keep
 
 
 def describe(

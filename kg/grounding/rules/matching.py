@@ -14,17 +14,21 @@ ends follow :mod:`kg.base.intervals`. Used by :mod:`kg.grounding.rules.interacti
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from rdflib import RDF, URIRef
 
-from kg.base.vocab import QS
+from kg.base.vocab import ACT, QS
 from kg.grounding.facts import MAX_ARGS, EntityTable, Facts
 from kg.grounding.rules.definitions import FLUENT_ROLES, Condition, RuleSet, Variables
+from kg.grounding.rules.quantities import QuantitySeries, threshold_facts
 from kg.grounding.time.allen import AFTER, BEFORE
 from kg.grounding.time.allen_lists import allen_join
 
 __all__ = [
+    "MEASURED_ID_BASE",
     "Matcher",
     "Matches",
     "concat_facts",
@@ -32,6 +36,9 @@ __all__ = [
     "join_condition",
     "joint_keys",
 ]
+
+#: Fact ids of the threshold runs of quantity conditions (apart from input and derived ids).
+MEASURED_ID_BASE = 1 << 45
 
 # --------------------------------------------------------------------------------------------
 # Fact tables
@@ -128,9 +135,15 @@ class Matcher:
     Used by :func:`evaluate` and by ``kg.grounding.rules.permissions``.
     """
 
-    def __init__(self, rules: RuleSet, entities: EntityTable) -> None:
+    def __init__(
+        self, rules: RuleSet, entities: EntityTable, quantities: Sequence[QuantitySeries] = ()
+    ) -> None:
         self.rules = rules
         self.entities = entities
+        self.quantities = tuple(quantities)
+        #: the threshold runs of the quantity conditions matched so far (Evaluation.measured)
+        self.measured: list[Facts] = []
+        self._measured_types: dict[tuple, str] = {}
         self.n = len(entities.names)
         self.defined = set(rules.defined_classes)
         self.tables: list[_Table] = []
@@ -183,9 +196,76 @@ class Matcher:
             return None
         return [roles.index(r) for r in wanted]
 
+    def name_rank(self) -> np.ndarray:
+        """Per entity, its rank in the order of entity names (for ``act:precedes``), with a
+        trailing slot for "no entity"."""
+        rank = getattr(self, "_name_rank", None)
+        if rank is None:
+            order = sorted(range(self.n), key=lambda i: self.entities.names[i])
+            rank = np.empty(self.n + 1, dtype=np.int64)
+            rank[order] = np.arange(self.n)
+            rank[-1] = -1
+            self._name_rank = rank
+        return rank
+
+    def class_index(self) -> np.ndarray:
+        """Per entity, an index of its recorded class (for ``act:sameClassAs``), with -1 for
+        the trailing "no entity" slot."""
+        index = getattr(self, "_class_index", None)
+        if index is None:
+            codes = {c: i for i, c in enumerate(dict.fromkeys(self.entities.classes))}
+            index = np.array([codes[c] for c in self.entities.classes] + [-1], dtype=np.int64)
+            self._class_index = index
+        return index
+
+    def _threshold_type(self, cond: Condition) -> str:
+        """Threshold runs of a quantity condition, as a table of their own (computed once per
+        quantity, bounds and unit)."""
+        key = (cond.quantity, cond.at_least, cond.at_most, cond.unit)
+        type_iri = self._measured_types.get(key)
+        if type_iri is None:
+            onto = self.rules.ontology
+            symmetric = (
+                URIRef(cond.quantity),
+                RDF.type,
+                ACT.SymmetricQuantity,
+            ) in onto.graph or any(
+                (URIRef(cond.quantity), RDF.type, URIRef(k)) in onto.graph
+                for k in onto.closure(str(ACT.SymmetricQuantity))
+            )
+            first = MEASURED_ID_BASE + sum(len(f) for f in self.measured)
+            facts = threshold_facts(
+                self.quantities,
+                cond.quantity,
+                cond.at_least,
+                cond.at_most,
+                cond.unit,
+                symmetric=symmetric,
+                first_fact_id=first,
+            )
+            self.measured.append(facts)
+            self.add(facts)
+            type_iri = facts.types[0]
+            self._measured_types[key] = type_iri
+        return type_iri
+
     def match(self, cond: Condition, variables: Variables) -> Matches:
-        """All matches of ``cond``, with the class constraints of ``variables`` applied."""
-        raw = self._raw(cond.fact_type, tuple(a.role for a in cond.arguments))
+        """All matches of ``cond``, with the class constraints of ``variables`` applied.
+
+        An event condition gives one row per event, as the one-frame interval ``[t, t + 1)``
+        of the frame ``t`` it happens at (docs/rule-language.md)."""
+        roles = tuple(a.role for a in cond.arguments)
+        if cond.quantity is not None:
+            raw = self._raw(self._threshold_type(cond), roles, coalesce=False)
+        elif cond.event == "instant":
+            raw = self._raw(cond.fact_type, roles, coalesce=False)
+            raw = _points(raw, raw.begin, np.ones(len(raw), dtype=bool))
+        else:
+            raw = self._raw(cond.fact_type, roles, coalesce=True if cond.maximal else None)
+            if cond.event == "start":
+                raw = _points(raw, raw.begin, np.ones(len(raw), dtype=bool))
+            elif cond.event == "end":
+                raw = _points(raw, raw.end, ~raw.open)
         cols: dict[str, np.ndarray] = {}
         keep = np.ones(len(raw), dtype=bool)
         for a in cond.arguments:
@@ -201,10 +281,11 @@ class Matcher:
         rel = Matches(cols, raw.begin, raw.end, raw.open, raw.ref, raw.group_ptr, raw.group_ids)
         return rel if keep.all() else rel.take(np.flatnonzero(keep))
 
-    def _raw(self, fact_type: str, roles: tuple[str, ...]) -> Matches:
+    def _raw(self, fact_type: str, roles: tuple[str, ...], coalesce: bool | None = None) -> Matches:
         """Facts matching ``fact_type``, columns keyed by role, as maximal intervals for
-        fluents. Cached per fact type, roles and number of tables (derived facts come in
-        new tables)."""
+        fluents (``coalesce`` None), always (True: ``act:maximal``) or never (False: events,
+        thresholds). Cached per fact type, roles, coalescing and the tables that hold matching
+        facts (derived facts come in new tables)."""
         onto = self.rules.ontology
         full = onto.closure(fact_type)
         restricted = onto.restricted(fact_type)
@@ -212,7 +293,7 @@ class Matcher:
         relevant = tuple(
             i for i, tb in enumerate(self.tables) if any(t in full or t in base for t in tb.present)
         )
-        key = (fact_type, roles, relevant)
+        key = (fact_type, roles, relevant, coalesce)
         if key in self._cache:
             return self._cache[key]
         interactions = onto.closure(str(QS.Interaction))
@@ -258,7 +339,7 @@ class Matcher:
             cat = [np.zeros(0, np.int64)] * (k + 2) + [np.zeros(0, bool), np.zeros(0, np.int64)]
         cols = {r: c.astype(np.int64, copy=False) for r, c in zip(roles, cat[:k], strict=True)}
         rel = Matches(cols, cat[k], cat[k + 1], cat[k + 2], cat[k + 3])
-        if n_types > 1 and not any_defined:
+        if coalesce or (coalesce is None and n_types > 1 and not any_defined):
             rel = self._coalesce(rel)
         self._cache[key] = rel
         return rel
@@ -307,6 +388,22 @@ class Matcher:
         picked = order[first]
         cols = {v: c[picked] for v, c in rel.cols.items()}
         return Matches(cols, rb, re, ro, out_ref, group_ptr, ref[members])
+
+
+def _points(rel: Matches, time: np.ndarray, keep: np.ndarray) -> Matches:
+    """The rows of ``rel`` selected by ``keep`` as one-frame intervals ``[time, time + 1)``
+    (events), grounded in the same facts."""
+    rows = np.flatnonzero(keep)
+    t = time[rows].astype(np.int64)
+    return Matches(
+        {v: c[rows] for v, c in rel.cols.items()},
+        t,
+        t + 1,
+        np.zeros(rows.size, dtype=bool),
+        rel.ref[rows],
+        rel.group_ptr,
+        rel.group_ids,
+    )
 
 
 def joint_keys(

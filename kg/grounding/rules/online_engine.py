@@ -270,10 +270,13 @@ class OnlineEpisode:
         streams: Mapping[str, Stream],
         *,
         plan: RobotPlan | None = None,
+        rate_hz: float | None = None,
     ) -> None:
         if not streams:
             raise ValueError("OnlineEpisode needs at least one stream")
         self.rules = rules
+        self.rate_hz = rate_hz
+        self._pointwise = _pointwise_classes(rules)
         self.entities = entities
         self.streams = dict(streams)
         self.plan = plan
@@ -340,7 +343,7 @@ class OnlineEpisode:
         if self.plan is not None:
             parts.append(plan_facts(self.plan, self.entities, 0, n, first_id=next_id))
         facts = concat_facts(*parts)
-        evaluation = evaluate(self.rules, facts, self.entities)
+        evaluation = evaluate(self.rules, facts, self.entities, rate_hz=self.rate_hz, n_frames=n)
         permissions = (
             evaluate_permissions(self.rules, facts, self.entities, evaluation, (0, n))
             if self.rules.permissions
@@ -378,7 +381,7 @@ class OnlineEpisode:
         fluent[: n_final + n_prov] = True
         # plan facts are left out here: settled per occurrence (see _occurrence_final)
         settled, horizon = self._settled(facts, is_final, fluent, t)
-        evaluation = evaluate(self.rules, facts, self.entities)
+        evaluation = evaluate(self.rules, facts, self.entities, rate_hz=self.rate_hz, n_frames=t)
         occ_final = self._occurrence_final(facts, settled, evaluation, t, plan)
         new_final = self._new_final(evaluation.derived, occ_final)
         permissions = None
@@ -434,6 +437,12 @@ class OnlineEpisode:
         final = ~d.open_end.copy()
         if len(d) == 0:
             return final
+        if self._pointwise:
+            # negation, inertia and merging are not monotone: a fact not visible yet (it
+            # begins at or after t - lookback) could still cut, end or extend such a row, so it
+            # is final only when it ends before that (and, as every row, when its grounding is)
+            pointwise = np.isin(np.asarray(d.types, dtype=object)[d.type], list(self._pointwise))
+            final &= ~pointwise | (d.end < t - self._lookback - 1)
         ids = np.concatenate([facts.fact_id, d.fact_id])
         order = np.argsort(ids)
         sorted_ids = ids[order]
@@ -618,6 +627,24 @@ def _projection_groups(rules: RuleSet, entities: EntityTable) -> list[tuple]:
         feeds = d.iri in feeding or (old is not None and old[3])
         groups[key] = (positions, frozenset(types), masks, feeds)
     return list(groups.values())
+
+
+def _pointwise_classes(rules: RuleSet) -> frozenset[str]:
+    """Classes whose rows a later fact can change other than by adding rows: fluents (simple
+    or statically determined), definitions with act:except, and every class that depends on
+    one of them (transitively)."""
+    onto = rules.ontology
+    out = {d.defines for d in rules.definitions if d.is_fluent or d.excepts}
+    changed = True
+    while changed:
+        changed = False
+        for d in rules.definitions:
+            if d.defines in out:
+                continue
+            if any(k in onto.closure(c.fact_type) for c in d.conditions for k in out):
+                out.add(d.defines)
+                changed = True
+    return frozenset(out)
 
 
 def _plan_harmless_names(rules: RuleSet) -> frozenset[str]:
