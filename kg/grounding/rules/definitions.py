@@ -825,8 +825,10 @@ class _Reader:
         variables = self.variables()
         for r in (*initiated, *terminated):
             bound = {v for c in (r.event, *r.holds) for v in c.variables}
-            # notHoldsAt variables not bound positively are existential: not needed here
-            needed = role_vars if r in initiated else tuple(v for v in role_vars if v != value)
+            # notHoldsAt variables not bound positively are existential: not needed here. A
+            # termination rule may leave role variables unbound: it ends the fluent for every
+            # value of them (RTEC; kg.grounding.rules.inertia). Only initiations must bind all.
+            needed = role_vars if r in initiated else ()
             missing = [v for v in needed if v not in bound]
             if missing:
                 raise self.fail(
@@ -978,7 +980,7 @@ def load_definitions(*extra: Path | str, ontology: Sequence[Path | str] | None =
                 f"{d.source}: definition <{d.iri}>: its roles differ from those of another "
                 f"definition of {qname(d.defines)}"
             )
-    _check_union_on_class(graphs)
+    _check_union_on_class(graphs, definitions, permissions)
     kinds: dict[str, InteractionDefinition] = {}
     for d in definitions:
         other = kinds.setdefault(d.defines, d)
@@ -1001,14 +1003,28 @@ def load_definitions(*extra: Path | str, ontology: Sequence[Path | str] | None =
     return RuleSet(tuple(definitions), tuple(permissions), strata, cyclic, onto, tuple(paths))
 
 
-def _check_union_on_class(graphs) -> None:
+def _check_union_on_class(graphs, definitions=(), permissions=()) -> None:
     for path, g in graphs:
         for cls in sorted(g.subjects(OWL.unionOf, None)):
             if isinstance(cls, URIRef):
+                # name a definition whose condition is on the class, when there is one
+                # (docs/rule-language.md: load errors name the file and the definition)
+                where = f"{path}: "
+                for d in (*definitions, *permissions):
+                    conditions = (
+                        (*d.conditions, *d.excepts)
+                        if isinstance(d, InteractionDefinition)
+                        else (*d.blocked_by, *d.unless)
+                    )
+                    used = [c.name for c in conditions if c.fact_type == str(cls)]
+                    if used:
+                        where = f"{d.source}: definition <{d.iri}>: condition {used[0]!r}: "
+                        break
                 raise DefinitionError(
-                    f"{path}: class {qname(cls)} has owl:unionOf written on the class itself; "
-                    f"write {qname(cls)} owl:equivalentClass [ owl:unionOf ( … ) ] (as written, "
-                    "its members are not its subclasses and a condition on it never matches)"
+                    f"{where}class {qname(cls)} has owl:unionOf written on the class itself "
+                    f"({path}); write {qname(cls)} owl:equivalentClass [ owl:unionOf ( … ) ] (as "
+                    "written, its members are not its subclasses and a condition on it never "
+                    "matches)"
                 )
 
 

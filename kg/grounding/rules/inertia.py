@@ -38,7 +38,7 @@ import numpy as np
 
 from kg.grounding.facts import MAX_ARGS, NO_ARG
 from kg.grounding.rules.definitions import EventRule, InteractionDefinition, TemporalConstraint
-from kg.grounding.rules.matching import Matcher, dense_key
+from kg.grounding.rules.matching import Matcher, dense_key, joint_keys
 from kg.grounding.rules.patterns import Rows, match_pattern
 from kg.grounding.rules.row_sets import repeat_grounding, subtract_excepts
 from kg.grounding.time.allen import DURING, EQUALS, FINISHES, STARTS
@@ -136,18 +136,36 @@ def simple_fluent_rows(
     ev_kind.append(np.zeros(init_idx.size, np.int8))
     ev_src.append(init_idx)
     # ends: terminations of an instance (of any value when the rule leaves it unbound) …
+    # A termination rule may also leave other role variables unbound ("disappear(Obj)" ends
+    # leaving_object(P, Obj) for every P): it ends every instance that agrees on the key
+    # variables it binds (RTEC: the fluent instance binds the rest). So terminations are
+    # matched to instances on those variables, per set of them. (Before, the key had to match
+    # whole, and such a rule was refused at load: docs/examples/leaving_object.ttl.)
     term_idx = np.flatnonzero(~is_init)
     if term_idx.size:
-        order = np.argsort(g_key, kind="stable")
-        lo = np.searchsorted(g_key[order], key[term_idx], side="left")
-        hi = np.searchsorted(g_key[order], key[term_idx], side="right")
-        owner, inst = _expand(lo, hi, order)
-        src = term_idx[owner]
-        hit = (val[src] == NO_ARG) | (val[src] == g_val[inst]) | (value is None)
-        ev_g.append(inst[hit])
-        ev_t.append(time[src[hit]])
-        ev_kind.append(np.ones(int(hit.sum()), np.int8))
-        ev_src.append(src[hit])
+        first_init = init_idx[np.unique(g_of_init, return_index=True)[1]]  # one per instance
+        bound = [tuple(j for j, v in enumerate(keys) if v in r.cols) for r in tables]
+        term_bound = [bound[i] for i in t_table[term_idx].tolist()]
+        for sig in dict.fromkeys(term_bound):
+            sel = term_idx[np.array([b == sig for b in term_bound], dtype=bool)]
+            if sig:
+                lkey, rkey = joint_keys(
+                    [key_cols[j][sel] for j in sig],
+                    [key_cols[j][first_init] for j in sig],
+                    matcher.n,
+                )
+            else:  # binds no key variable: ends every instance
+                lkey, rkey = np.zeros(sel.size, np.int64), np.zeros(first_init.size, np.int64)
+            order = np.argsort(rkey, kind="stable")
+            lo = np.searchsorted(rkey[order], lkey, side="left")
+            hi = np.searchsorted(rkey[order], lkey, side="right")
+            owner, inst = _expand(lo, hi, order)
+            src = sel[owner]
+            hit = (val[src] == NO_ARG) | (val[src] == g_val[inst]) | (value is None)
+            ev_g.append(inst[hit])
+            ev_t.append(time[src[hit]])
+            ev_kind.append(np.ones(int(hit.sum()), np.int8))
+            ev_src.append(src[hit])
     # … and initiations of another value of the same key
     if value is not None:
         order = np.argsort(g_key, kind="stable")

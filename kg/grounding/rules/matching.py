@@ -300,6 +300,8 @@ class Matcher:
         parts: list[tuple[np.ndarray, ...]] = []
         n_types = 0
         any_defined = False
+        any_input = False
+        inputs = onto.closure(str(ACT.InputFluent))
         for table in (self.tables[i] for i in relevant):
             f = table.facts
             for ti, t in enumerate(f.types):
@@ -318,6 +320,8 @@ class Matcher:
                     continue
                 n_types += 1
                 any_defined |= t in self.defined or t in interactions
+                # facts given as input need not be maximal (holds-in's are): merge them
+                any_input |= t in inputs
                 if extra:
                     keep = np.ones(rows.size, dtype=bool)
                     for p, k in extra:
@@ -339,7 +343,7 @@ class Matcher:
             cat = [np.zeros(0, np.int64)] * (k + 2) + [np.zeros(0, bool), np.zeros(0, np.int64)]
         cols = {r: c.astype(np.int64, copy=False) for r, c in zip(roles, cat[:k], strict=True)}
         rel = Matches(cols, cat[k], cat[k + 1], cat[k + 2], cat[k + 3])
-        if coalesce or (coalesce is None and n_types > 1 and not any_defined):
+        if coalesce or (coalesce is None and (n_types > 1 or any_input) and not any_defined):
             rel = self._coalesce(rel)
         self._cache[key] = rel
         return rel

@@ -75,7 +75,10 @@ def match_pattern(
     (before any ``act:except`` and minimum duration, which :mod:`kg.grounding.rules.row_sets`
     applies). None when nothing matches. ``names`` numbers the condition names in the
     grounding."""
-    rels = {c.name: matcher.match(c, d.variables) for c in d.conditions}
+    try:
+        rels = {c.name: matcher.match(c, d.variables) for c in d.conditions}
+    except ValueError as err:  # a quantity's series missing or in another unit
+        raise ValueError(f"{d.source}: definition <{d.iri}>: {err}") from None
     if any(len(r) == 0 for r in rels.values()):
         return None
     order = join_order(d, rels)

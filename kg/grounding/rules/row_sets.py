@@ -179,10 +179,17 @@ def merge_rows(parts: list[Rows], n_entities: int) -> Rows:
 
 
 def drop_short(rows: Rows, min_frames: int) -> Rows:
-    """The rows at least ``min_frames`` long, and the open ones."""
-    if min_frames <= 1 or len(rows) == 0:
+    """The rows at least ``min_frames`` long, and the open ones that hold within the data.
+
+    An open row can be empty, ``[n, n)``: an open row minus an except closed at the data end
+    ``n`` leaves a piece that holds only from ``n`` on. It is kept until here, so that a union
+    (:func:`merge_rows`) joins it to an interval ending at ``n`` (which is then open), and is
+    dropped here, as a simple fluent starting at the data end is not reported. (Without this,
+    it came out as a derived fact ``[n, n)``: tests/test_rule_examples.py, the fluent property
+    test.)"""
+    if len(rows) == 0:
         return rows
-    keep = rows.open | (rows.end - rows.begin >= min_frames)
+    keep = np.where(rows.open, rows.end > rows.begin, rows.end - rows.begin >= min_frames)
     if keep.all():
         return rows
     new_index = np.cumsum(keep) - 1
