@@ -24,22 +24,37 @@ Reported, in one run, each also as a multiple of real time (3600 s / seconds tak
 Target printed beside: the temporal layer (intervals + interactions, excluding the relation
 computation) >= 10,000x real time.
 
-Usage: ``python bench/temporal_bench.py [--seconds 3600] [--seed 1] [--online-seconds 3600]``.
+Surveillance section (issue 14; ``--surveillance``, on by default, ``--no-surveillance`` to
+skip; ``--no-hour`` skips the hour above): a CAVIAR-sized stream (1,000 s at 25 Hz, 10 persons
+and 3 objects coming and going, ≈180,000 records: one tracked entity at one frame, its
+movement state and position; :mod:`kg.synthetic.surveillance`) and the four activity
+definitions of ``docs/examples/surveillance.ttl`` (inertia, negation, union, pair conditions
+with a threshold per definition), as RTEC is measured on CAVIAR. Timed in batch, the whole
+pipeline from the input records: movement-state codes → input-fluent intervals
+(``holds_in``) and event facts, positions → the distance series the quantity conditions
+read, then ``evaluate``. Target: <= 80 ms. Prints the count of each activity. The online
+timing will come later, fed by :func:`surveillance_windows` (the stream in windows).
+
+Usage: ``python bench/temporal_bench.py [--seconds 3600] [--seed 1] [--online-seconds 3600]
+[--no-hour] [--no-surveillance] [--surveillance-seconds 1000]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import inspect
 import os
 import resource
 import statistics
 import time
+from pathlib import Path
 
 import numpy as np
 
 from kg.base.runtime import tune_memory
 from kg.base.vocab import ACT, QS, episode_graph
 from kg.grounding.facts import EntityTable
+from kg.grounding.rules.definitions import DefinitionError
 from kg.grounding.rules.interactions import evaluate, load_definitions
 from kg.grounding.rules.online_engine import (
     OnlineEpisode,
@@ -54,11 +69,30 @@ from kg.rdf.episode import EpisodeWriter
 from kg.rdf.facts import FactsWriter
 from kg.rdf.ntriples import chunked
 from kg.stores.embedded import OxigraphStore
+from kg.synthetic.surveillance import (
+    DISTANCE_UNIT,
+    EX,
+    SurveillanceStream,
+    input_facts,
+    pairwise_distances,
+    surveillance_stream,
+    surveillance_windows,
+)
 from perception.trace import Entity, EpisodeInfo
 
 RATE = 30
 N_PERSONS, OBJECTS_PER_HAND = 25, 10
 TARGET = 10_000
+SURVEILLANCE_RULES = (
+    Path(__file__).resolve().parent.parent / "docs" / "examples" / "surveillance.ttl"
+)
+SURVEILLANCE_TARGET_S = 0.080
+SURVEILLANCE_ACTIVITIES = {
+    "person": str(EX.PersonPresent),
+    "leaving_object": str(EX.LeavingObject),
+    "meeting": str(EX.Meeting),
+    "moving": str(EX.Moving),
+}
 
 
 def entities() -> tuple[EntityTable, tuple[Entity, ...], np.ndarray, np.ndarray]:
@@ -153,9 +187,27 @@ def main() -> None:
     parser.add_argument("--window-seconds", type=float, default=10.0)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument(
+        "--hour", action=argparse.BooleanOptionalAction, default=True, help="the hour benchmark"
+    )
+    parser.add_argument(
+        "--surveillance",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="the surveillance section (issue 14)",
+    )
+    parser.add_argument("--surveillance-seconds", type=float, default=1000.0)
+    parser.add_argument("--surveillance-repeat", type=int, default=7)
     args = parser.parse_args()
     memory_note = tune_memory()
+    if args.hour:
+        hour_benchmark(args, memory_note)  # its arrays are freed before the next section
+    if args.surveillance:
+        surveillance_benchmark(args)
 
+
+def hour_benchmark(args: argparse.Namespace, memory_note: str) -> None:
+    """The hour of hand-object relation series: intervals, interactions, triples, online."""
     n_frames = args.seconds * RATE
     table, ents, pairs, boards = entities()
     t0 = time.perf_counter()
@@ -285,6 +337,89 @@ def main() -> None:
         f"finish() equals batch: {equal}"
     )
     print(f"  peak memory (RSS)  : {peak_mib:,.0f} MiB")
+
+
+def _surveillance_engine():
+    """The rules and ``QuantitySeries`` if the engine has quantity conditions and loads the
+    example, else the reason why not (the engine and the example were written together)."""
+    try:
+        from kg.grounding.rules.quantities import QuantitySeries
+    except ImportError as e:
+        return f"no quantity series in the rule engine ({e})"
+    if "quantities" not in inspect.signature(evaluate).parameters:
+        return "evaluate() takes no quantities"
+    try:
+        rules = load_definitions(SURVEILLANCE_RULES)
+    except DefinitionError as e:
+        return f"the example does not load: {e}"
+    return rules, QuantitySeries
+
+
+def surveillance_benchmark(args: argparse.Namespace) -> None:
+    """Batch time of the surveillance pipeline from the input records (module docstring)."""
+    t0 = time.perf_counter()
+    stream = surveillance_stream(seconds=args.surveillance_seconds, seed=args.seed)
+    gen_s = time.perf_counter() - t0
+    windows = sum(1 for _ in surveillance_windows(stream, window_s=100.0))
+    print(
+        f"surveillance (issue 14): {stream.n_frames / stream.rate_hz:g} s at "
+        f"{stream.rate_hz:g} Hz = {stream.n_frames:,} frames, {stream.n_persons} persons + "
+        f"{stream.n_objects} objects, {stream.records:,} input records, {len(stream.facts):,} "
+        f"input facts, {len(stream.pairs)} distance pairs; seed {args.seed}"
+    )
+    print(f"  generate stream    : {gen_s:7.2f} s   (not part of the pipeline)")
+    engine = _surveillance_engine()
+    if isinstance(engine, str):
+        print(f"  engine not available: {engine}")
+        return
+    rules, quantity_series = engine
+    report = _time_surveillance(stream, rules, quantity_series, max(1, args.surveillance_repeat))
+    (facts_s, dist_s, eval_s, total_s), evaluation = report
+    real = stream.n_frames / stream.rate_hz
+    print(f"  timings: median of {args.surveillance_repeat} runs after a warm-up")
+    print(f"  records -> facts   : {facts_s * 1e3:7.1f} ms  (holds_in of the states, events)")
+    print(f"  positions -> dist. : {dist_s * 1e3:7.1f} ms  (pairwise distances, QuantitySeries)")
+    print(f"  four definitions   : {eval_s * 1e3:7.1f} ms  (evaluate, quantity conditions)")
+    verdict = "OK" if total_s <= SURVEILLANCE_TARGET_S else "ABOVE TARGET"
+    print(
+        f"  batch pipeline     : {total_s * 1e3:7.1f} ms  {real / total_s:>9,.0f}x real time "
+        "(median total)  "
+        f"target <= {SURVEILLANCE_TARGET_S * 1e3:.0f} ms  {verdict}"
+    )
+    d = evaluation.derived
+    counts = {
+        short: int((d.type == d.types.index(cls)).sum()) if cls in d.types else 0
+        for short, cls in SURVEILLANCE_ACTIVITIES.items()
+    }
+    print("    activities: " + ", ".join(f"{k} {v:,}" for k, v in counts.items()))
+    print(f"  online: {windows} windows of 100 s ready (surveillance_windows); not timed yet")
+
+
+def _time_surveillance(stream: SurveillanceStream, rules, quantity_series, repeat: int):
+    """Median stage times (facts, distances, evaluation, total) and the last evaluation."""
+
+    def run():
+        t0 = time.perf_counter()
+        facts = input_facts(stream.codes, stream.abrupt, stream.appear, stream.disappear)
+        t1 = time.perf_counter()
+        pairs, distance = pairwise_distances(stream.positions)
+        series = quantity_series(str(ACT.Distance), distance, pairs, DISTANCE_UNIT)
+        t2 = time.perf_counter()
+        evaluation = evaluate(
+            rules,
+            facts,
+            stream.entities,
+            quantities=(series,),
+            rate_hz=stream.rate_hz,
+            n_frames=stream.n_frames,
+        )
+        t3 = time.perf_counter()
+        return (t1 - t0, t2 - t1, t3 - t2, t3 - t0), evaluation
+
+    run()  # warm-up
+    runs = [run() for _ in range(repeat)]
+    stages = tuple(statistics.median(r[0][k] for r in runs) for k in range(4))
+    return stages, runs[-1][1]
 
 
 if __name__ == "__main__":
