@@ -25,6 +25,11 @@ A recording is a folder of sensor files plus ``recording.toml``::
     parent = "map"
     child = "base_link"
 
+``rules = ["my_interactions.ttl", …]`` (a top-level key, before the first table; optional)
+names Turtle files of further interaction definitions, relative to the manifest, that grounding
+evaluates beside the shipped ones (``docs/interactions.md``). The manifest only checks that they
+are files; the pipeline loads and checks the definitions (``scenekg ground --rules`` adds more).
+
 Times of all files are on one clock, in seconds; the episode's time 0 is the first skeleton
 frame (or the first cloud, without skeletons). A mount's ``parent`` must be ``map`` or the
 trajectory's child frame. ``axes`` is one of :data:`perception.frames.CAMERA_AXES`.
@@ -121,6 +126,8 @@ class Recording:
     clouds: CloudSource | None = None
     poses: PoseSeries | None = None
     manifest: Path | None = None
+    #: Turtle files of further definitions (the manifest's ``rules``), absolute, in order.
+    rules: tuple[Path, ...] = ()
 
     def transforms(self) -> TransformChain:
         """The chain map ← (base ←) sensor frames for this recording."""
@@ -252,6 +259,18 @@ def _file(base: Path, value: object, where: str) -> Path:
     return path
 
 
+def _rules(base: Path, value: object, where: str) -> tuple[Path, ...]:
+    """The manifest's ``rules``: a list of file names relative to the manifest, each a file."""
+    if value is None:
+        return ()
+    if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
+        raise ManifestError(
+            f"{where}: rules must be a list of file names relative to the manifest, e.g. "
+            'rules = ["my_interactions.ttl"]'
+        )
+    return tuple(_file(base, v, f"{where}: rules[{k}]") for k, v in enumerate(value))
+
+
 def read_manifest(path: str | Path) -> Recording:
     """Read and check ``recording.toml`` (format: module docstring)."""
     path = Path(path).resolve()
@@ -261,7 +280,7 @@ def read_manifest(path: str | Path) -> Recording:
         raise ManifestError(f"{path}: cannot read the manifest ({exc.strerror})") from exc
     except tomllib.TOMLDecodeError as exc:
         raise ManifestError(f"{path}: not valid TOML: {exc}") from exc
-    top = {"episode", "description", "skeletons", "clouds", "poses"}
+    top = {"episode", "description", "skeletons", "clouds", "poses", "rules"}
     unknown = set(doc) - top
     if unknown:
         raise ManifestError(f"{path}: unknown key(s) {sorted(unknown)}; allowed: {sorted(top)}")
@@ -313,6 +332,7 @@ def read_manifest(path: str | Path) -> Recording:
         clouds,
         poses,
         path,
+        _rules(base, doc.get("rules"), str(path)),
     )
     recording.transforms()  # mounts must connect to the map
     return recording

@@ -1,5 +1,5 @@
-"""The ``scenekg`` command (``scenekg --help``): ``demo``, ``ground``, ``floorplan``, ``load``,
-``query``, ``export``, ``neem``, ``validate``."""
+"""The ``scenekg`` command (``scenekg --help``): ``demo``, ``ground``, ``evaluate``,
+``floorplan``, ``load``, ``query``, ``export``, ``neem``, ``validate``."""
 
 from kg.cli.main import main
 

@@ -12,12 +12,18 @@ import click
 from kg.stores.base import StoreError, TripleStore
 from kg.stores.factory import open_store
 
-__all__ = ["STORE_HELP", "fail", "open_cli_store", "progress_bar"]
+__all__ = ["RULES_HELP", "STORE_HELP", "fail", "open_cli_store", "progress_bar"]
 
 #: The help text of every command's ``--store`` option.
 STORE_HELP = (
     "Store directory (embedded Oxigraph on disk); created if missing. "
     "Default: $SCENEKG_STORE, else a fresh in-memory store."
+)
+
+#: The help text of the ``--rules`` option of the commands that evaluate definitions.
+RULES_HELP = (
+    "A Turtle file of further interaction definitions (docs/interactions.md), evaluated beside "
+    "the shipped ones; repeatable. Its path and sha256 are recorded in the provenance."
 )
 
 

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 import click
 
-from kg.cli.common import STORE_HELP, fail, open_cli_store, progress_bar
+from kg.cli.common import RULES_HELP, STORE_HELP, fail, open_cli_store, progress_bar
 from kg.rdf.episode import DEFAULT_OBSERVATION_RATE_HZ
 
 __all__ = ["ground"]
@@ -24,6 +25,14 @@ __all__ = ["ground"]
     help="Observations written per entity and second (Hz); 0 = every frame.",
 )
 @click.option("--accept-inferred", is_flag=True, help="Use joints the tracker only inferred.")
+@click.option(
+    "--rules",
+    "rules_files",
+    multiple=True,
+    type=click.Path(dir_okay=False),
+    metavar="FILE.ttl",
+    help=RULES_HELP + " Added to a recording's own (rules = [...] in recording.toml).",
+)
 @click.pass_context
 def ground(
     ctx: click.Context,
@@ -32,15 +41,17 @@ def ground(
     episode_id: str | None,
     observation_rate: float,
     accept_inferred: bool,
+    rules_files: Sequence[str],
 ) -> None:
     """Perceive, ground and load recordings: each INPUT is a recording folder (with a
     recording.toml naming its skeleton file, point-cloud list, robot trajectory and sensor
     mounts), a recording.toml, or a bare skeleton file (.skeleton, joints_*.txt,
     *_skeleton3D.txt, .csv, .json). Each becomes one episode's named graph. Reports persons,
-    objects, frames, and every skipped or masked sample."""
+    objects, frames, and every skipped or masked sample. The interactions are those of the
+    shipped definitions and of the rules files (--rules, and a recording's own)."""
     from kg.base.vocab import episode_graph
-    from kg.grounding.rules.interactions import load_definitions
     from kg.pipeline.recording import ground_recording, open_recording
+    from kg.pipeline.rules_files import LoadedRules, RulesError, load_rules
     from perception.recording import PerceptionParams
 
     if episode_id is not None and len(inputs) > 1:
@@ -52,20 +63,30 @@ def ground(
         recordings = [open_recording(p, episode_id=episode_id) for p in inputs]
     except ValueError as exc:
         fail(str(exc))
-    rules = load_definitions()
+    # every rules file is loaded and checked before anything is perceived or written
+    loaded: dict[tuple[Path, ...], LoadedRules] = {}
+    rules: list[LoadedRules] = []
+    for recording in recordings:
+        paths = tuple(dict.fromkeys([*recording.rules, *(Path(f).resolve() for f in rules_files)]))
+        if paths not in loaded:
+            try:
+                loaded[paths] = load_rules(paths)
+            except RulesError as exc:
+                fail(str(exc))
+        rules.append(loaded[paths])
     total = sum(0 if r.clouds is None else len(r.clouds.files) for r in recordings)
     with (
         open_cli_store(store_dir) as store,
         progress_bar(ctx, total or len(recordings), "ground") as bar,
     ):
-        for recording in recordings:
+        for recording, recording_rules in zip(recordings, rules, strict=True):
             bar.set_postfix_str(recording.episode_id)
             try:
                 result = ground_recording(
                     store,
                     recording,
                     params=params,
-                    rules=rules,
+                    rules=recording_rules,
                     observation_rate_hz=observation_rate or None,
                     progress=bar.update if total else None,
                 )
@@ -80,3 +101,5 @@ def ground(
                 f"  {len(ep.facts)} fluent intervals; occurrences: {found or 'none'}; "
                 f"{ep.triples} triples in <{episode_graph(recording.episode_id)}>"
             )
+            for f in result.rules_files:
+                click.echo(f"  rules file {f.path} (sha256 {f.sha256[:12]}…)")

@@ -394,6 +394,10 @@ __all__ = ["demo", "load", "main", "query", "validate"]
 
 main.add_command(ground)
 
+from kg.cli.evaluate import evaluate  # noqa: E402
+
+main.add_command(evaluate)
+
 
 if __name__ == "__main__":
     main()

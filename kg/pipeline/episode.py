@@ -9,6 +9,7 @@ the derivations that made them, and the poss_at answers.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from kg.base.vocab import episode_graph
@@ -19,10 +20,11 @@ from kg.grounding.scene import ground_episode
 from kg.rdf.episode import EpisodeWriter
 from kg.rdf.facts import FactsWriter, permission_lines
 from kg.rdf.ntriples import chunked
+from kg.rdf.provenance import RulesFile, activity_lines, rules_file_lines
 from kg.stores.base import TripleStore
 from perception.trace import Trace
 
-__all__ = ["GroundedEpisode", "ground", "load_grounded"]
+__all__ = ["GroundedEpisode", "definition_roles", "ground", "load_grounded"]
 
 
 @dataclass
@@ -38,6 +40,11 @@ class GroundedEpisode:
     triples: int = 0
 
 
+def definition_roles(rules: RuleSet) -> dict[str, tuple[str, ...]]:
+    """Each defined class with its role IRIs in argument order (what ``FactsWriter`` needs)."""
+    return {cls: rules.roles_of(cls) for cls in rules.defined_classes if rules.roles_of(cls)}
+
+
 def load_grounded(
     store: TripleStore,
     episode: GroundedEpisode,
@@ -45,14 +52,25 @@ def load_grounded(
     *,
     observation_stride: int = 1,
     extra_lines: list[str] | None = None,
+    rules_files: Sequence[RulesFile] = (),
 ) -> int:
-    """Write one grounded episode into its named graph (atomically); return the triple count."""
+    """Write one grounded episode into its named graph (atomically); return the triple count.
+
+    ``rules_files`` are the user's rules files whose definitions ``rules`` holds beside the
+    shipped ones: the derivation of the interactions records that it used each of them (its
+    path and the sha256 of its content, :mod:`kg.rdf.provenance`), as it records every
+    definition it applied and, when the engine reports them, its parameters.
+    """
     writer = episode.writer
-    roles = {cls: rules.roles_of(cls) for cls in rules.defined_classes if rules.roles_of(cls)}
-    facts_writer = FactsWriter(writer, roles)
+    facts_writer = FactsWriter(writer, definition_roles(rules))
     facts_writer.register(episode.facts)
     facts_writer.register(episode.evaluation.derived)
     used = [d.iri for d in rules.definitions]
+    used += [f.iri(writer.base) for f in rules_files]
+    comment = "occurrences of the interaction definitions of ontology/activities.ttl"
+    if rules_files:
+        comment += " and of the rules files " + ", ".join(str(f.path) for f in rules_files)
+    parameters = getattr(episode.evaluation, "parameters", None)
     parts = [
         writer.episode_lines(),
         writer.sensor_lines(),
@@ -67,10 +85,12 @@ def load_grounded(
         facts_writer.lines(
             episode.evaluation.derived,
             derivation="interactions",
-            comment="occurrences of the interaction definitions of ontology/activities.ttl",
+            comment=comment,
             used=used,
         ),
         facts_writer.grounding_lines(episode.evaluation.grounding),
+        rules_file_lines(writer.base, rules_files),
+        activity_lines(facts_writer.activity_iri("interactions"), parameters=parameters),
         extra_lines or [],
     ]
     if episode.permissions is not None:
@@ -84,5 +104,6 @@ def load_grounded(
 
 
 def ground(trace: Trace, rules: RuleSet, plan: RobotPlan | None = None) -> GroundedEpisode:
+    """Ground ``trace`` with ``rules`` (and a robot ``plan`` for poss_at); nothing is written."""
     entities, facts, evaluation, permissions = ground_episode(trace, rules=rules, plan=plan)
     return GroundedEpisode(trace, entities, facts, evaluation, permissions, EpisodeWriter(trace))

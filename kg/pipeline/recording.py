@@ -8,20 +8,22 @@ up), which is enough for every relation between the persons it sees.
 
 Each input becomes one episode: :func:`perception.recording.recording_trace` builds the
 map-frame trace, :func:`kg.grounding.scene.ground_episode` grounds the calculi, fluents and
-interactions, and :func:`kg.pipeline.episode.load_grounded` writes the episode's named graph as one
-unit,
-with observations at ``observation_rate_hz``.
+interactions (the shipped definitions and those of the recording's rules files), and
+:func:`kg.pipeline.episode.load_grounded` writes the episode's named graph as one unit, with
+observations at ``observation_rate_hz``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
-from kg.grounding.rules.interactions import RuleSet, load_definitions
+from kg.grounding.rules.interactions import RuleSet
 from kg.pipeline.episode import GroundedEpisode, ground, load_grounded
+from kg.pipeline.rules_files import LoadedRules, load_rules
 from kg.rdf.episode import DEFAULT_OBSERVATION_RATE_HZ, observation_stride
+from kg.rdf.provenance import RulesFile
 from kg.stores.base import TripleStore
 from perception.recording import PerceptionParams, PerceptionReport, recording_trace
 from perception.recording_manifest import (
@@ -46,9 +48,13 @@ BARE_SKELETON_MOUNT = Mount(parent="map", axes="kinect")
 
 @dataclass
 class GroundedRecording:
+    """One recording after grounding: what perception reported, the grounded episode, and the
+    user's rules files whose definitions were evaluated beside the shipped ones."""
+
     recording: Recording
     report: PerceptionReport
     episode: GroundedEpisode
+    rules_files: tuple[RulesFile, ...] = ()
 
     @property
     def occurrences(self) -> dict[str, int]:
@@ -79,14 +85,7 @@ def open_recording(path: str | Path, *, episode_id: str | None = None) -> Record
         source = SkeletonSource(p.resolve(), skeleton_format(p), "kinect", BARE_SKELETON_MOUNT)
         recording = Recording(p.stem, f"skeletons from {p.name}", skeletons=source)
     if episode_id is not None:
-        recording = Recording(
-            episode_id,
-            recording.description,
-            recording.skeletons,
-            recording.clouds,
-            recording.poses,
-            recording.manifest,
-        )
+        recording = replace(recording, episode_id=episode_id)
     return recording
 
 
@@ -95,15 +94,25 @@ def ground_recording(
     recording: Recording,
     *,
     params: PerceptionParams | None = None,
-    rules: RuleSet | None = None,
+    rules: RuleSet | LoadedRules | None = None,
     observation_rate_hz: float | None = DEFAULT_OBSERVATION_RATE_HZ,
     progress: Callable[[int], None] | None = None,
 ) -> GroundedRecording:
     """Perceive, ground and load one recording; the store is changed only by the final
-    replacement of the episode's named graph."""
-    rules = rules or load_definitions()
+    replacement of the episode's named graph.
+
+    ``rules``: the definitions to evaluate. By default the shipped ones and those of the
+    recording's rules files (``rules = [...]`` in its manifest); a
+    :class:`~kg.pipeline.rules_files.LoadedRules` (:func:`~kg.pipeline.rules_files.load_rules`)
+    is used as it is, and its files are recorded in the provenance of the interactions; a bare
+    ``RuleSet`` is used as it is, with no rules files recorded. A rules file that cannot be
+    used raises :class:`~kg.pipeline.rules_files.RulesError`.
+    """
+    if rules is None:
+        rules = load_rules(recording.rules)
+    loaded = rules if isinstance(rules, LoadedRules) else LoadedRules(rules, ())
     trace, report = recording_trace(recording, params, progress=progress)
-    episode = ground(trace, rules)
+    episode = ground(trace, loaded.rules)
     stride = observation_stride(trace.frame_rate, observation_rate_hz)
-    load_grounded(store, episode, rules, observation_stride=stride)
-    return GroundedRecording(recording, report, episode)
+    load_grounded(store, episode, loaded.rules, observation_stride=stride, rules_files=loaded.files)
+    return GroundedRecording(recording, report, episode, loaded.files)

@@ -17,6 +17,8 @@ Loading
 atomic SPARQL ``MOVE``: readers see either the old graph or the new one, never a mix, and a
 failed or interrupted load leaves the old graph untouched. Replacing is the documented
 behaviour of loading into an existing graph; ``refuse_existing=True`` refuses instead.
+``add_to_graph`` adds to a graph the same way (staging graph, then one ``ADD``), for results
+derived later from what a graph holds (``scenekg evaluate``).
 """
 
 from __future__ import annotations
@@ -194,6 +196,23 @@ class TripleStore(ABC):
         ``source`` is serialised RDF (bytes or str), a file path, or an iterable of byte chunks
         (so generators can stream without building one large string). ``source_name`` names the
         data in error messages when it is not a file.
+        """
+
+    @abstractmethod
+    def add_to_graph(
+        self,
+        graph: str,
+        source: RdfSource,
+        *,
+        format: RdfFormat = RdfFormat.N_TRIPLES,
+        source_name: str | None = None,
+    ) -> int:
+        """Atomically add the triples of ``source`` to ``graph`` (created if missing); return
+        how many ``source`` holds (a triple already in the graph is not added twice).
+
+        Like ``replace_graph``, the triples go to a staging graph first and are added with one
+        SPARQL ``ADD``: readers see the graph without any of them or with all of them, and a
+        failed or interrupted load leaves the graph as it was.
         """
 
     @abstractmethod

@@ -8,7 +8,9 @@ Loads use ``Store.bulk_load`` (the fast, non-transactional path) and are made at
   transaction, so the graph appears whole or not at all;
 - an **existing** graph is replaced through a staging graph and one SPARQL ``MOVE``, a single
   transaction: readers see the old graph until the new one is complete. This costs a copy, so
-  replacing is slower than a first load (see ``bench/store_bench.py``).
+  replacing is slower than a first load (see ``bench/store_bench.py``);
+- triples **added** to a graph (``add_to_graph``) are loaded into a staging graph and added with
+  one SPARQL ``ADD``, also a single transaction.
 """
 
 from __future__ import annotations
@@ -184,6 +186,29 @@ class OxigraphStore(TripleStore):
                 self._store.update(f"MOVE SILENT GRAPH <{staging.value}> TO {target}")
             else:
                 self._store.update(f"CLEAR SILENT GRAPH {target}")
+        finally:
+            if staging in set(self._store.named_graphs()):
+                self._store.remove_graph(staging)
+        return count
+
+    def add_to_graph(
+        self,
+        graph: str,
+        source: RdfSource,
+        *,
+        format: RdfFormat = RdfFormat.N_TRIPLES,
+        source_name: str | None = None,
+    ) -> int:
+        target = nt_iri(graph)
+        self._refuse_staging_name(graph)
+        name = self._source_name(source, source_name)
+        staging = ox.NamedNode(new_staging_graph())
+        try:
+            self._bulk_load(source, format, staging, name)
+            count = self._count(staging.value)
+            if count:
+                # one update, so one transaction: all of the triples or none
+                self._store.update(f"ADD SILENT GRAPH <{staging.value}> TO {target}")
         finally:
             if staging in set(self._store.named_graphs()):
                 self._store.remove_graph(staging)

@@ -44,7 +44,12 @@ from kg.stores.remote.results import (
 )
 from kg.stores.remote.transport import HttpClient, probe_url
 from kg.stores.remote.upload import StagingUploader, switch_in
-from kg.stores.remote.virtuoso import derived_gsp_url, detect_dialect, is_system_graph
+from kg.stores.remote.virtuoso import (
+    add_update,
+    derived_gsp_url,
+    detect_dialect,
+    is_system_graph,
+)
 
 __all__ = ["EMPTY_GRAPH", "ReplaceTimings", "SparqlStore", "open_remote"]
 
@@ -249,6 +254,32 @@ class SparqlStore(TripleStore):
                 # With the server gone, drop_stale_staging removes it later.
                 with contextlib.suppress(StoreError):
                     self.drop_graph(staging)
+        return count
+
+    def add_to_graph(
+        self,
+        graph: str,
+        source: RdfSource,
+        *,
+        format: RdfFormat = RdfFormat.N_TRIPLES,
+        source_name: str | None = None,
+    ) -> int:
+        target = nt_iri(graph)
+        self._refuse_staging_name(graph)
+        self._probe()
+        name = self._source_name(source, source_name)
+        self.drop_stale_staging()
+        staging = new_staging_graph()
+        try:
+            chunks = ntriples_chunks(source, format, name, self.config.chunk_bytes)
+            self._uploader.upload_all(staging, chunks, name)
+            count = self._count(staging)
+            if count:
+                self.update(add_update(staging, target, self._dialect))
+        finally:
+            # With the server gone, drop_stale_staging removes it later.
+            with contextlib.suppress(StoreError):
+                self.drop_graph(staging)
         return count
 
     def close(self) -> None:

@@ -19,6 +19,7 @@ __all__ = [
     "AFTER_IMAGE",
     "MAX_ROWS_HEADER",
     "VIRTUOSO_SYSTEM_GRAPHS",
+    "add_update",
     "derived_gsp_url",
     "detect_dialect",
     "is_system_graph",
@@ -71,6 +72,16 @@ def derived_gsp_url(url: str) -> str | None:
             path = parts.path.rstrip("/")[: -len(sparql)] + crud
             return urllib.parse.urlunsplit(parts._replace(path=path, query=""))
     return None
+
+
+def add_update(staging: str, target: str, dialect: str) -> str:
+    """The update that adds the staging graph to ``target`` (an ``<IRI>``) in one transaction.
+
+    >>> add_update("urn:s", "<urn:g>", "standard")
+    'ADD SILENT GRAPH <urn:s> TO <urn:g>'
+    """
+    prefix = "DEFINE sql:log-enable 1 " if dialect == "virtuoso" else ""
+    return f"{prefix}ADD SILENT GRAPH <{staging}> TO {target}"
 
 
 def switch_update(staging: str, target: str, dialect: str) -> str:
