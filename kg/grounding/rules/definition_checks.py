@@ -43,7 +43,7 @@ from kg.grounding.time.allen import (
     STARTS,
 )
 
-__all__ = ["allen_contradiction", "point_order"]
+__all__ = ["allen_contradiction", "point_order", "span_bound"]
 
 #: Endpoints (begin of a, end of a, begin of b, end of b) of one pair realising each relation.
 _ENDPOINTS = {
@@ -166,3 +166,75 @@ _NAMES = {
     FINISHED_BY: "finished-by",
     EQUALS: "equals",
 }
+
+
+def span_bound(
+    constraints: Sequence[tuple[str, str, Iterable[int], int | None]],
+    names: Sequence[str],
+) -> int | None:
+    """The most frames by which, in any match of the constraints, one condition's interval can
+    begin after another one ends (``max begin_j - end_i``; 0 when they always share time or
+    meet); None when it is unbounded (an unconstrained pair, or a before/after without a
+    largest gap).
+
+    Decided on the simple temporal network of the endpoints (Dechter, Meiri & Pearl 1991):
+    every base relation bounds each endpoint difference above by -1 (earlier), 0 (equal) or
+    nothing (later), a bounded before/after by its gap; a disjunction by the weakest of its
+    relations; begin < end within an interval; the tightest bounds are the shortest paths.
+
+    >>> from kg.grounding.time.allen import BEFORE, MEETS, DURING, STARTS
+    >>> span_bound([("a", "b", {MEETS}, None)], ["a", "b"])
+    0
+    >>> span_bound([("a", "b", {BEFORE}, 30), ("c", "b", {STARTS}, None)], ["a", "b", "c"])
+    30
+    >>> span_bound([("a", "b", {BEFORE}, 30), ("c", "b", {DURING}, None)], ["a", "b", "c"]) is None
+    True
+    >>> span_bound([("a", "b", {MEETS}, None)], ["a", "b", "c"]) is None
+    True
+    """
+    inf = float("inf")
+    slot = {n: i for i, n in enumerate(names)}
+    m = 2 * len(names)
+    w = [[inf] * m for _ in range(m)]  # w[x][y]: an upper bound on y - x
+    for i in range(m):
+        w[i][i] = 0
+    for i in range(len(names)):
+        w[2 * i + 1][2 * i] = -1  # begin - end <= -1
+    for a, b, rels, gap in constraints:
+        ends = (2 * slot[a], 2 * slot[a] + 1, 2 * slot[b], 2 * slot[b] + 1)
+        for px in range(4):
+            for py in range(4):
+                if (px < 2) == (py < 2):
+                    continue
+                bound = -inf
+                for r in rels:
+                    v = _ENDPOINTS[r]
+                    if v[py] < v[px]:
+                        ub = -1
+                    elif v[py] == v[px]:
+                        ub = 0
+                    elif gap is not None and (
+                        (r == BEFORE and (px, py) == (1, 2)) or (r == AFTER and (px, py) == (3, 0))
+                    ):
+                        ub = gap
+                    else:
+                        ub = inf
+                    bound = max(bound, ub)
+                x, y = ends[px], ends[py]
+                w[x][y] = min(w[x][y], bound)
+    for k in range(m):
+        for i in range(m):
+            wik = w[i][k]
+            if wik == inf:
+                continue
+            row_k = w[k]
+            row_i = w[i]
+            for j in range(m):
+                if wik + row_k[j] < row_i[j]:
+                    row_i[j] = wik + row_k[j]
+    worst = 0
+    for i in range(len(names)):
+        for j in range(len(names)):
+            if i != j:
+                worst = max(worst, w[2 * i + 1][2 * j])
+    return None if worst == inf else int(worst)

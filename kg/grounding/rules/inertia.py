@@ -100,16 +100,41 @@ def simple_fluent_rows(
     matcher: Matcher,
     names: tuple[str, ...],
     data_end: int,
+    *,
+    since: int | None = None,
+    carried: Rows | None = None,
 ) -> tuple[Rows, list[str]] | None:
     """The maximal intervals of one simple fluent class (all its ``defs``), with the IRI of
-    the definition whose initiation opened each; None when nothing initiates it."""
+    the definition whose initiation opened each; None when nothing initiates it.
+
+    Windowed (``since``): events before ``since - 1`` are ignored (they affect only frames
+    before ``since``, which are final), and each ``carried`` row — the class's rows that held
+    at ``since - 1`` — is initiated again at its begin, grounded in itself."""
     d0 = defs[0]
     value = d0.value_variable
     keys = tuple(v for v in d0.role_variables if v != value)
     inits, init_iris = _points(defs, "initiated", matcher, names)
+    terms, _ = _points(defs, "terminated", matcher, names)
+    if since is not None:
+        kept = [(_from(r, since - 1), iri) for r, iri in zip(inits, init_iris, strict=True)]
+        kept = [(r, iri) for r, iri in kept if len(r)]
+        inits, init_iris = [r for r, _ in kept], [iri for _, iri in kept]
+        terms = [r for r in (_from(r, since - 1) for r in terms) if len(r)]
+        if carried is not None and len(carried):
+            cols = {v: carried.args[:, p] for p, v in enumerate(d0.role_variables)}
+            inits.append(
+                Rows(
+                    cols,
+                    carried.args,
+                    carried.begin - 1,
+                    carried.begin,
+                    np.zeros(len(carried), bool),
+                    carried.grounding,
+                )
+            )
+            init_iris.append(d0.iri)
     if not inits:
         return None
-    terms, _ = _points(defs, "terminated", matcher, names)
     # one table of points: inits first, then terms
     tables = inits + terms
     kind_of_table = [0] * len(inits) + [1] * len(terms)
@@ -230,6 +255,24 @@ def simple_fluent_rows(
     iris = [init_iris[int(i)] for i in t_table[opener]]
     rows = Rows({}, args, begin, end, ~has_close, grounding)
     return rows, iris
+
+
+def _from(rows: Rows, first: int) -> Rows:
+    """The event points at or after frame ``first``."""
+    keep = rows.begin >= first
+    if keep.all():
+        return rows
+    new_index = np.cumsum(keep) - 1
+    g_row, g_src, g_cond = rows.grounding
+    k = keep[g_row]
+    return Rows(
+        {v: c[keep] for v, c in rows.cols.items()},
+        rows.args[keep],
+        rows.begin[keep],
+        rows.end[keep],
+        rows.open[keep],
+        (new_index[g_row[k]], g_src[k], g_cond[k]),
+    )
 
 
 def _expand(lo: np.ndarray, hi: np.ndarray, order: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -67,6 +67,7 @@ from kg.grounding.rules.quantities import QuantitySeries
 from kg.grounding.rules.row_sets import SHARES_TIME, drop_short, merge_rows, subtract_excepts
 
 __all__ = [
+    "CONTINUES",
     "Argument",
     "Condition",
     "DefinitionError",
@@ -111,6 +112,8 @@ class Evaluation:
     #: what the evaluation used: rate, data end, per definition the durations and gaps in
     #: frames (and the seconds they came from), the quantity thresholds
     parameters: Mapping[str, object] = field(default_factory=dict)
+    #: with ``keep_after``: ids of the facts (inputs and derived) grounding what is still needed
+    needed: np.ndarray | None = None
 
     def of_type(self, class_iri: str) -> np.ndarray:
         """Row indices of the derived facts of this class, in (begin, end) order."""
@@ -197,6 +200,9 @@ def evaluate(
     quantities: Sequence[QuantitySeries] = (),
     rate_hz: float | None = None,
     n_frames: int | None = None,
+    since: int | None = None,
+    carried: Facts | None = None,
+    keep_after: int | None = None,
 ) -> Evaluation:
     """Derive every occurrence of every definition in ``rules`` from ``facts``, to a fixpoint.
 
@@ -216,6 +222,18 @@ def evaluate(
     n_frames : int, optional
         The end of the data (open facts and open simple fluents end there); default: the
         largest end of ``facts``.
+    since, carried : optional
+        Windowed evaluation (the incremental engine, :mod:`kg.grounding.rules.incremental`):
+        the rows of fluent classes (simple, statically determined, and interactions with
+        ``act:except``) are computed from frame ``since`` on, events before ``since - 1`` are
+        ignored, and ``carried`` — the rows of those classes that held at frame ``since - 1``
+        in the previous window — continue them (a carried row is joined to what holds from
+        ``since`` on, and a carried simple fluent is initiated at its begin). Everything before
+        ``since`` is taken as final.
+    keep_after : int, optional
+        Report in ``Evaluation.needed`` the ids of the facts that ground a candidate row
+        (before negation) or a derived row ending at or after this frame, or open: what a
+        window must keep.
 
     Returns
     -------
@@ -251,9 +269,35 @@ def evaluate(
     matcher.add(facts)
     types = rules.defined_classes
     first_id = int(facts.fact_id.max()) + 1 if len(facts) else 0
+    if carried is not None and len(carried):  # derived ids must not collide with carried ones
+        first_id = max(first_id, int(carried.fact_id.max()) + 1)
     acc = _Accumulator(types, first_id, len(entities.names))
     names = condition_names(rules)
     iterations = 0
+    needed: list[np.ndarray] = []
+    carried_rows = _carried_rows(carried, types, names) if carried is not None else {}
+
+    def note_needed(rows: Rows) -> None:
+        if keep_after is not None and len(rows):
+            live = rows.open | (rows.end >= keep_after)
+            needed.append(rows.grounding[1][live[rows.grounding[0]]])
+
+    def windowed(cls: str, rows: Rows | None) -> Rows | None:
+        """From ``since`` on, joined to the carried rows of ``cls``."""
+        if since is None:
+            return rows
+        parts = []
+        if rows is not None and len(rows):
+            live = rows.open | (rows.end > since)
+            rows = _select(rows, live)
+            rows.begin = np.maximum(rows.begin, since)
+            parts.append(rows)
+        if cls in carried_rows:  # its part before ``since`` is final; the rest is recomputed
+            before = _select(carried_rows[cls], carried_rows[cls].begin < since)
+            before.end = np.full(len(before), since, np.int64)
+            before.open = np.zeros(len(before), dtype=bool)
+            parts.append(before)
+        return merge_rows(parts, len(entities.names)) if parts else None
 
     def add(cls: str, rows: Rows, iris) -> int:
         if len(rows) == 0:
@@ -277,18 +321,27 @@ def evaluate(
                     continue
                 rows = match_pattern(d, matcher, names)
                 if rows is None:
+                    if d.defines in carried_rows and (d.is_fluent or d.excepts):
+                        fluents.setdefault(d.defines, [])
                     continue
+                note_needed(rows)
                 rows = subtract_excepts(rows, d.excepts, d.variables, matcher, names)
-                if d.kind == "fluent":
+                if d.is_fluent or d.excepts:  # maximal per argument tuple
                     fluents.setdefault(d.defines, []).append((d, rows))
                     continue
                 new += add(d.defines, drop_short(rows, d.min_duration_frames), d.iri)
             for cls, parts in fluents.items():
-                merged = merge_rows([r for _, r in parts], len(entities.names))
-                shortest = max(d.min_duration_frames for d, _ in parts)
-                new += add(cls, drop_short(merged, shortest), parts[0][0].iri)
+                merged = merge_rows([r for _, r in parts], len(entities.names)) if parts else None
+                merged = windowed(cls, merged)
+                if merged is None:
+                    continue
+                defs = [resolved[x.iri] for x in rules.definitions_of(cls)]
+                shortest = max(d.min_duration_frames for d in defs)
+                new += add(cls, drop_short(merged, shortest), defs[0].iri)
             for cls, defs in simple.items():
-                out = simple_fluent_rows(defs, matcher, names, data_end)
+                out = simple_fluent_rows(
+                    defs, matcher, names, data_end, since=since, carried=carried_rows.get(cls)
+                )
                 if out is not None:
                     rows, iris = out
                     shortest = max(d.min_duration_frames for d in defs)
@@ -304,6 +357,10 @@ def evaluate(
     else:
         g = [np.zeros(0, np.int64)] * 3
     measured = concat_facts(*matcher.measured) if matcher.measured else None
+    if keep_after is not None:
+        live = derived.open_end | (derived.end >= keep_after)
+        g_live = np.isin(g[0], derived.fact_id[live])
+        needed.append(g[1][g_live])
     return Evaluation(
         derived,
         Grounding(g[0], g[1], g[2].astype(np.int32), names),
@@ -311,14 +368,54 @@ def evaluate(
         iterations,
         measured,
         parameters,
+        np.unique(np.concatenate(needed)) if keep_after is not None and needed else None,
     )
+
+
+#: The grounding label of a row's link to the row it continues from the previous window.
+CONTINUES = "(continues)"
+
+
+def _select(rows: Rows, keep: np.ndarray) -> Rows:
+    new_index = np.cumsum(keep) - 1
+    g_row, g_src, g_cond = rows.grounding
+    k = keep[g_row]
+    return Rows(
+        {v: c[keep] for v, c in rows.cols.items()},
+        rows.args[keep],
+        rows.begin[keep].copy(),
+        rows.end[keep],
+        rows.open[keep],
+        (new_index[g_row[k]], g_src[k], g_cond[k]),
+    )
+
+
+def _carried_rows(carried: Facts, types: tuple[str, ...], names) -> dict[str, Rows]:
+    """The carried facts per class, as rows grounded in themselves (label CONTINUES)."""
+    out = {}
+    label = names.index(CONTINUES)
+    for ti, cls in enumerate(carried.types):
+        rows = np.flatnonzero(carried.type == ti)
+        if rows.size == 0 or cls not in types:
+            continue
+        n = rows.size
+        out[cls] = Rows(
+            {},
+            carried.args[rows],
+            carried.begin[rows].astype(np.int64),
+            carried.end[rows].astype(np.int64),
+            carried.open_end[rows].copy(),
+            (np.arange(n), carried.fact_id[rows], np.full(n, label, np.int64)),
+        )
+    return out
 
 
 def condition_names(rules: RuleSet) -> tuple[str, ...]:
     """Every condition name of the rule set (positive, negated, events), numbered in the
     grounding of an :class:`Evaluation`."""
-    return tuple(
-        dict.fromkeys(c.name for d in rules.definitions for c in (*d.conditions, *d.excepts))
+    return (
+        *dict.fromkeys(c.name for d in rules.definitions for c in (*d.conditions, *d.excepts)),
+        CONTINUES,
     )
 
 

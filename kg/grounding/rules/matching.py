@@ -23,7 +23,7 @@ from rdflib import RDF, URIRef
 from kg.base.vocab import ACT, QS
 from kg.grounding.facts import MAX_ARGS, EntityTable, Facts
 from kg.grounding.rules.definitions import FLUENT_ROLES, Condition, RuleSet, Variables
-from kg.grounding.rules.quantities import QuantitySeries, threshold_facts
+from kg.grounding.rules.quantities import QuantitySeries, threshold_facts, threshold_type
 from kg.grounding.time.allen import AFTER, BEFORE
 from kg.grounding.time.allen_lists import allen_join
 
@@ -223,6 +223,10 @@ class Matcher:
         quantity, bounds and unit)."""
         key = (cond.quantity, cond.at_least, cond.at_most, cond.unit)
         type_iri = self._measured_types.get(key)
+        given = threshold_type(cond.quantity, cond.at_least, cond.at_most)
+        if type_iri is None and any(given in t.facts.types for t in self.tables):
+            # the runs were given as facts (the incremental engine tracks them window by window)
+            self._measured_types[key] = type_iri = given
         if type_iri is None:
             onto = self.rules.ontology
             symmetric = (

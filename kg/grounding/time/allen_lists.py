@@ -363,21 +363,35 @@ def allen_satisfied(
     allowed = np.zeros(len(CALCULUS.relations), dtype=bool)
     allowed[list(relations)] = True
 
-    def ends(end, is_open, other_begin, other_end) -> list[np.ndarray]:
-        if not is_open.any():
-            return [end]
-        marks = (other_begin, other_begin + 1, other_end, other_end + 1, OPEN - 1, OPEN)
-        return [end] + [np.where(is_open, np.maximum(end, m), end) for m in marks]
+    def check(code, x, y, sel) -> np.ndarray:
+        ok = allowed[code]
+        if max_gap is not None:
+            ok &= ~((code == BEFORE) & (b2[sel] - x > max_gap))
+            ok &= ~((code == AFTER) & (b1[sel] - y > max_gap))
+        return ok
 
-    good = np.ones(b1.shape, dtype=bool)
-    for x in ends(e1, o1, b2, e2):
-        for y in ends(e2, o2, b1, e1):
-            code = relate_intervals(b1, x, b2, y)
-            ok = allowed[code]
-            if max_gap is not None:
-                ok &= ~((code == BEFORE) & (b2 - x > max_gap))
-                ok &= ~((code == AFTER) & (b1 - y > max_gap))
-            good &= ok
+    everything = slice(None)
+    good = check(relate_intervals(b1, e1, b2, e2), e1, e2, everything)
+    some_open = np.flatnonzero(o1 | o2)
+    if some_open.size == 0:
+        return good
+    # the pairs with an open end: every candidate end pair at once (one call, not 49)
+    i = some_open
+    cb1, ce1, co1, cb2, ce2, co2 = b1[i], e1[i], o1[i], b2[i], e2[i], o2[i]
+
+    def ends(end, is_open, other_begin, other_end) -> np.ndarray:
+        marks = (other_begin, other_begin + 1, other_end, other_end + 1, OPEN - 1, OPEN)
+        return np.stack([end] + [np.where(is_open, np.maximum(end, m), end) for m in marks])
+
+    xs = ends(ce1, co1, cb2, ce2)  # (7, m)
+    ys = ends(ce2, co2, cb1, ce1)
+    k = xs.shape[0]
+    x = np.repeat(xs, k, axis=0).reshape(-1)  # (49 * m,), x varies slowest
+    y = np.tile(ys, (k, 1)).reshape(-1)
+    rows = np.tile(i, k * k)
+    code = relate_intervals(b1[rows], x, b2[rows], y)
+    ok = check(code, x, y, rows).reshape(k * k, -1)
+    good[i] &= ok.all(axis=0)
     return good
 
 

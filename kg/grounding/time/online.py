@@ -89,6 +89,9 @@ class OnlineHoldsIn:
         # Per fact type, the pending (possibly still growing) interval of each pair; -1 = none.
         self._pend_begin = [np.full(self._n_pairs, -1, dtype=np.int64) for _ in self._sets]
         self._pend_end = [np.full(self._n_pairs, -1, dtype=np.int64) for _ in self._sets]
+        # The id given to a pending interval when it was first reported (pending()), kept
+        # when it is emitted, so a fact has one id from when it is first seen; -1 = none yet.
+        self._pend_id = [np.full(self._n_pairs, -1, dtype=np.int64) for _ in self._sets]
 
     @property
     def frames_seen(self) -> int:
@@ -125,10 +128,10 @@ class OnlineHoldsIn:
             return self._facts([])
         t0, t1 = self._frames, self._frames + n
         runs = code_runs(codes, offset=t0)
-        parts = []
+        parts, ids = [], []
         for k, members in enumerate(self._sets):
             sel = runs.select(members)
-            pb, pe = self._pend_begin[k], self._pend_end[k]
+            pb, pe, pid = self._pend_begin[k], self._pend_end[k], self._pend_id[k]
             has = np.flatnonzero(pb >= 0)
             pair = np.concatenate((has, runs.series[sel]))
             begin = np.concatenate((pb[has], runs.begin[sel]))
@@ -140,20 +143,31 @@ class OnlineHoldsIn:
             last[:-1] = pair[1:] != pair[:-1]
             # The last interval of a pair can still grow if a run may yet join it.
             pending = last & (t1 - end <= self._gap)
+            # an interval keeps the id of the pending one it continues (same pair and begin)
+            known = np.where(pb[pair] == begin, pid[pair], -1)
             pb.fill(-1)
             pe.fill(-1)
+            pid.fill(-1)
             pb[pair[pending]] = begin[pending]
             pe[pair[pending]] = end[pending]
+            pid[pair[pending]] = known[pending]
             done = ~pending & (end - begin >= self._min_frames)
             parts.append((k, pair[done], begin[done], end[done]))
+            ids.append(known[done])
         self._frames = t1
-        return self._facts(parts)
+        return self._facts(parts, ids=ids)
 
     def finish(self) -> Facts:
         """End of stream: the pending intervals, open where they hold at the last frame."""
         if self._finished:
             raise RuntimeError("OnlineHoldsIn: finish() called twice")
         self._finished = True
+        return self.pending()
+
+    def pending(self) -> Facts:
+        """The pending intervals as :meth:`finish` would return them if the stream ended now
+        (open where they hold at the last frame), without ending it; fact ids are drawn as for
+        emitted facts."""
         parts, opens = [], []
         for k in range(len(self._sets)):
             pb, pe = self._pend_begin[k], self._pend_end[k]
@@ -164,14 +178,30 @@ class OnlineHoldsIn:
             parts.append((k, pair[keep], begin[keep], end[keep]))
             opens.append(is_open[keep])
         open_mask = np.concatenate(opens) if opens else np.zeros(0, dtype=bool)
-        return self._facts(parts, open_mask)
+        facts = self._facts(parts, open_mask, ids=[self._pend_id[k][p] for k, p, _, _ in parts])
+        for (k, p, _, _), fid in zip(
+            parts,
+            np.split(facts.fact_id, np.cumsum([x[1].size for x in parts])[:-1]) if parts else [],
+            strict=False,
+        ):
+            self._pend_id[k][p] = fid  # the id is kept if it is emitted later
+        return facts
 
-    def _facts(self, parts, open_mask=None) -> Facts:
+    def _facts(self, parts, open_mask=None, ids=None) -> Facts:
         if open_mask is None:
             n = sum(p[1].size for p in parts)
             open_mask = np.zeros(n, dtype=bool)
         facts = facts_from_intervals(
             self._types, parts, self._table, first_fact_id=self._next_id, open_end=open_mask
         )
+        if ids is not None and len(facts):
+            given = np.concatenate(ids) if ids else np.zeros(0, np.int64)
+            fresh = given < 0
+            fid = given.copy()
+            fid[fresh] = self._next_id + np.arange(int(fresh.sum()))
+            self._next_id += int(fresh.sum())
+            return Facts(
+                facts.types, facts.type, facts.args, facts.begin, facts.end, facts.open_end, fid
+            )
         self._next_id += len(facts)
         return facts
