@@ -43,9 +43,12 @@ from __future__ import annotations
 
 import argparse
 import inspect
+import json
 import os
 import resource
 import statistics
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -55,14 +58,9 @@ from kg.base.runtime import tune_memory
 from kg.base.vocab import ACT, QS, episode_graph
 from kg.grounding.facts import EntityTable
 from kg.grounding.rules.definitions import DefinitionError
+from kg.grounding.rules.incremental import IncrementalEpisode, QuantityStream
 from kg.grounding.rules.interactions import evaluate, load_definitions
-from kg.grounding.rules.online_engine import (
-    OnlineEpisode,
-    Stream,
-    batch_episode,
-    fact_keys,
-    stream_facts,
-)
+from kg.grounding.rules.online_engine import OnlineEpisode, Stream, fact_rows, stream_facts
 from kg.grounding.time.holds_in import fact_types_for
 from kg.grounding.vocabulary import rcc8
 from kg.rdf.episode import EpisodeWriter
@@ -72,17 +70,21 @@ from kg.stores.embedded import OxigraphStore
 from kg.synthetic.surveillance import (
     DISTANCE_UNIT,
     EX,
+    STATE_CLASSES,
     SurveillanceStream,
     input_facts,
     pairwise_distances,
     surveillance_stream,
-    surveillance_windows,
 )
 from perception.trace import Entity, EpisodeInfo
 
 RATE = 30
 N_PERSONS, OBJECTS_PER_HAND = 25, 10
 TARGET = 10_000
+#: Online, 10 s windows: at least this many times real time (issue 14).
+ONLINE_TARGET = 2_000
+#: Surveillance online, 100 s windows: at most this per window (issue 14).
+SURVEILLANCE_WINDOW_TARGET_S = 0.010
 SURVEILLANCE_RULES = (
     Path(__file__).resolve().parent.parent / "docs" / "examples" / "surveillance.ttl"
 )
@@ -198,10 +200,24 @@ def main() -> None:
     )
     parser.add_argument("--surveillance-seconds", type=float, default=1000.0)
     parser.add_argument("--surveillance-repeat", type=int, default=7)
+    parser.add_argument(
+        "--memory-seconds",
+        type=float,
+        default=10.0,
+        help="the incremental engine's memory for definitions of unbounded span (seconds)",
+    )
+    parser.add_argument("--legacy-online-seconds", type=int, default=120)
+    parser.add_argument("--memory-hours", type=float, nargs="*", default=[1.0, 4.0])
+    parser.add_argument("--memory-probe", type=float, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.memory_probe is not None:  # a child process of memory_benchmark
+        print(json.dumps(memory_probe(args.memory_probe, args)))
+        return
     memory_note = tune_memory()
     if args.hour:
         hour_benchmark(args, memory_note)  # its arrays are freed before the next section
+        if args.memory_hours:
+            memory_benchmark(args)
     if args.surveillance:
         surveillance_benchmark(args)
 
@@ -269,28 +285,21 @@ def hour_benchmark(args: argparse.Namespace, memory_note: str) -> None:
     load_s = write_load_s - write_s
     del store
 
-    # online mode on windows
+    # online mode on windows: the incremental engine over the whole stream, checked equal to
+    # batch; the re-evaluating OnlineEpisode (0.2) over a prefix, for comparison
     n_online = min(args.online_seconds, args.seconds) * RATE
     window = int(args.window_seconds * RATE)
     online_codes = {k: c[:n_online] for k, c in codes.items()}
+    inc = incremental_run(rules, table, ss, online_codes, window, args.memory_seconds * RATE)
+    ref = evaluate(rules, stream_facts(ss, online_codes), table, n_frames=n_online)
+    inc_equal = sorted(inc["rows"]) == fact_rows(ref.derived)
+    n_legacy = min(args.legacy_online_seconds * RATE, n_online)
     episode = OnlineEpisode(rules, table, ss)
     t0 = time.perf_counter()
-    n_windows = 0
-    final_before_end = 0
-    lag = []
-    for b in range(0, n_online, window):
-        snap = episode.push({k: c[b : b + window] for k, c in online_codes.items()})
-        n_windows += 1
-        final_before_end += len(snap.new_final)
-        der = snap.evaluation.derived
-        if len(snap.new_final):
-            lag.extend((snap.frames_seen - der.end[snap.new_final]).tolist())
-    result = episode.finish()
-    online_s = time.perf_counter() - t0
-    t1 = time.perf_counter()
-    _, ref, _ = batch_episode(rules, table, ss, online_codes)
-    batch_ref_s = time.perf_counter() - t1
-    equal = sorted(fact_keys(result.evaluation.derived)) == sorted(fact_keys(ref.derived))
+    for b in range(0, n_legacy, window):
+        episode.push({k: c[b : min(b + window, n_legacy)] for k, c in online_codes.items()})
+    episode.finish()
+    legacy_s = time.perf_counter() - t0
 
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     temporal_s = holds_s + eval_s
@@ -325,18 +334,105 @@ def hour_benchmark(args: argparse.Namespace, memory_note: str) -> None:
         f"{n_triples / load_s:,.0f} triples/s, OxigraphStore in memory)"
     )
     print(f"  write + load       : {write_load_s:7.2f} s  {rt(write_load_s)}   (streamed)")
-    med_lag = float(np.median(lag)) / RATE if lag else float("nan")
+    online_s = inc["seconds"]
     print(
-        f"  online, {args.window_seconds:g} s windows: {n_online // RATE} s of stream in "
-        f"{n_windows} windows, {online_s:7.2f} s  {rt(online_s, n_online / RATE)}  "
-        f"(re-evaluates all so far each window; batch of the same: {batch_ref_s:.2f} s)"
+        f"  online, {args.window_seconds:g} s windows (IncrementalEpisode, memory "
+        f"{args.memory_seconds:g} s): {n_online // RATE} s of stream in {inc['windows']} windows, "
+        f"{online_s:7.2f} s  {rt(online_s, n_online / RATE)}  target >= {ONLINE_TARGET:,}x  "
+        f"{'OK' if n_online / RATE / online_s >= ONLINE_TARGET else 'BELOW TARGET'}"
     )
     print(
-        f"    {final_before_end:,} of {len(result.evaluation.derived):,} occurrences reported "
-        f"final before the end (median {med_lag:.1f} s after they ended); "
-        f"finish() equals batch: {equal}"
+        f"    per window, median of the first / last tenth: {inc['first_ms']:.1f} / "
+        f"{inc['last_ms']:.1f} ms; state kept between windows: {inc['state']:,} rows; "
+        f"{inc['early']:,} of {len(inc['rows']):,} rows final before the end; equals batch: "
+        f"{inc_equal}"
+    )
+    print(
+        f"    re-evaluating OnlineEpisode (0.2) on the first {n_legacy // RATE} s: "
+        f"{legacy_s:7.2f} s  {rt(legacy_s, n_legacy / RATE)}"
     )
     print(f"  peak memory (RSS)  : {peak_mib:,.0f} MiB")
+
+
+def incremental_run(rules, entities, streams_, codes, window, memory_frames, quantities=None):
+    """The incremental engine over ``codes`` in windows; rows, timings and state size."""
+    n = next(iter(codes.values())).shape[0]
+    inc = IncrementalEpisode(
+        rules,
+        entities,
+        streams_,
+        memory_frames=int(memory_frames),
+        quantities=None if quantities is None else quantities[0],
+    )
+    rows, times, early, state = [], [], 0, 0
+    t0 = time.perf_counter()
+    for b in range(0, n, window):
+        t1 = time.perf_counter()
+        values = None if quantities is None else quantities[1](b, b + window)
+        out = inc.push({k: c[b : b + window] for k, c in codes.items()}, values)
+        times.append(time.perf_counter() - t1)
+        rows += fact_rows(out.final)
+        early += len(out.final)
+        state = max(state, inc.state_size())
+    rows += fact_rows(inc.finish().final)
+    seconds = time.perf_counter() - t0
+    tenth = max(1, len(times) // 10)
+    return {
+        "rows": rows,
+        "seconds": seconds,
+        "windows": len(times),
+        "first_ms": 1e3 * float(np.median(times[:tenth])),
+        "last_ms": 1e3 * float(np.median(times[-tenth:])),
+        "early": early,
+        "state": state,
+    }
+
+
+def memory_probe(hours: float, args: argparse.Namespace) -> dict:
+    """The incremental engine over ``hours`` of stream (the first 10 minutes repeated, so the
+    input arrays do not grow with the stream), in this process: peak RSS and state size."""
+    table, _, pairs, boards = entities()
+    ss = streams(pairs, boards)
+    block = generate(600 * RATE, len(pairs), args.seed)
+    rules = load_definitions()
+    inc = IncrementalEpisode(rules, table, ss, memory_frames=int(args.memory_seconds * RATE))
+    window = int(args.window_seconds * RATE)
+    n = int(hours * 3600 * RATE)
+    state = 0
+    for b in range(0, n, window):
+        o = b % (600 * RATE)
+        inc.push({k: c[o : o + window] for k, c in block.items()})
+        state = max(state, inc.state_size())
+    return {
+        "hours": hours,
+        "rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "state": state,
+    }
+
+
+def memory_benchmark(args: argparse.Namespace) -> None:
+    """Peak memory of the incremental engine after 1 h and 4 h, each in its own process."""
+    out = []
+    for hours in args.memory_hours:
+        cmd = [
+            sys.executable,
+            __file__,
+            "--memory-probe",
+            str(hours),
+            "--memory-seconds",
+            str(args.memory_seconds),
+            "--seed",
+            str(args.seed),
+        ]
+        res = subprocess.run(cmd, capture_output=True, text=True, check=True)
+        out.append(json.loads(res.stdout.strip().splitlines()[-1]))
+    print(
+        "  online memory (own process each, 10-minute block repeated): "
+        + "; ".join(
+            f"{o['hours']:g} h: peak RSS {o['rss_mib']:,.0f} MiB, state {o['state']:,} rows"
+            for o in out
+        )
+    )
 
 
 def _surveillance_engine():
@@ -360,7 +456,6 @@ def surveillance_benchmark(args: argparse.Namespace) -> None:
     t0 = time.perf_counter()
     stream = surveillance_stream(seconds=args.surveillance_seconds, seed=args.seed)
     gen_s = time.perf_counter() - t0
-    windows = sum(1 for _ in surveillance_windows(stream, window_s=100.0))
     print(
         f"surveillance (issue 14): {stream.n_frames / stream.rate_hz:g} s at "
         f"{stream.rate_hz:g} Hz = {stream.n_frames:,} frames, {stream.n_persons} persons + "
@@ -392,7 +487,55 @@ def surveillance_benchmark(args: argparse.Namespace) -> None:
         for short, cls in SURVEILLANCE_ACTIVITIES.items()
     }
     print("    activities: " + ", ".join(f"{k} {v:,}" for k, v in counts.items()))
-    print(f"  online: {windows} windows of 100 s ready (surveillance_windows); not timed yet")
+    online = surveillance_online(stream, rules)
+    verdict = (
+        "OK"
+        if max(online["first_ms"], online["last_ms"]) <= 1e3 * SURVEILLANCE_WINDOW_TARGET_S
+        else "ABOVE TARGET"
+    )
+    print(
+        f"  online, 100 s windows (IncrementalEpisode): {online['windows']} windows, per window "
+        f"median of the first / last tenth {online['first_ms']:.1f} / {online['last_ms']:.1f} ms "
+        f"(target <= {SURVEILLANCE_WINDOW_TARGET_S * 1e3:.0f} ms, flat)  {verdict}; "
+        f"equals batch: {sorted(online['rows']) == fact_rows(evaluation.derived)}; "
+        f"state kept {online['state']:,} rows"
+    )
+
+
+def surveillance_online(stream: SurveillanceStream, rules) -> dict:
+    """The surveillance stream through the incremental engine, in 100 s windows of records:
+    movement states, abrupt motion and the appear / disappear events as relation streams,
+    the pairwise distances as a quantity stream."""
+    n, n_ent = stream.codes.shape
+    args = np.arange(n_ent, dtype=np.int64)[:, None]
+    exact = {"min_frames": 1, "close_gaps_frames": 0}
+    streams_ = {
+        "state": Stream({c: {code} for code, c in STATE_CLASSES.items()}, args, **exact),
+        "abrupt": Stream({str(EX.Abrupt): {1}}, args, **exact),
+        "appear": Stream({str(EX.Appear): {1}}, args, **exact),
+        "disappear": Stream({str(EX.Disappear): {1}}, args, **exact),
+    }
+    events = {}
+    for name, rows in (("appear", stream.appear), ("disappear", stream.disappear)):
+        e = np.zeros((n, n_ent), np.int8)
+        e[rows[:, 0], rows[:, 1]] = 1
+        events[name] = e
+    codes = {"state": stream.codes, "abrupt": stream.abrupt.astype(np.int8), **events}
+    window = round(100 * stream.rate_hz)
+    quantity = QuantityStream(str(ACT.Distance), stream.pairs, DISTANCE_UNIT)
+    return incremental_run(
+        rules,
+        stream.entities,
+        streams_,
+        codes,
+        window,
+        0,
+        # the distances of each window are computed in it, from the positions
+        quantities=(
+            {"distance": quantity},
+            lambda b, e: {"distance": pairwise_distances(stream.positions[b:e])[1]},
+        ),
+    )
 
 
 def _time_surveillance(stream: SurveillanceStream, rules, quantity_series, repeat: int):
