@@ -75,6 +75,7 @@ from kg.grounding.rules.interactions import (
     load_definitions,
 )
 from kg.grounding.rules.permissions import PermissionResult, RobotPlan, poss_at
+from kg.grounding.rules.quantities import QuantitySeries
 from kg.grounding.space import motion, rcc
 from kg.grounding.space.kinematics import velocity
 from kg.grounding.time.holds_in import fact_types_for, holds_in, holds_in_single
@@ -88,6 +89,7 @@ __all__ = [
     "NoiseParams",
     "PairGroup",
     "VerticalGroup",
+    "distance_series",
     "entity_table",
     "ground_episode",
     "ground_trace",
@@ -420,9 +422,46 @@ def ground_episode(
     """
     rules = rules if rules is not None else load_definitions()
     entities, facts = ground_trace(trace, spec, rules=rules)
+    options = {
+        "rate_hz": trace.frame_rate,
+        "n_frames": trace.n_frames,
+        "quantities": distance_series(trace, spec, entities, rules)
+        if _uses_distance(rules)
+        else (),
+    }
     if plan is None:
-        return entities, facts, evaluate(rules, facts, entities), None
+        return entities, facts, evaluate(rules, facts, entities, **options), None
     permissions, evaluation, with_plan = poss_at(
-        facts, entities, plan, rules=rules, span=(0, trace.n_frames)
+        facts, entities, plan, rules=rules, span=(0, trace.n_frames), **options
     )
     return entities, with_plan, evaluation, permissions
+
+
+def _uses_distance(rules: RuleSet) -> bool:
+    return any(
+        c.quantity == str(ACT.Distance)
+        for d in rules.definitions
+        for c in (*d.conditions, *d.excepts)
+    )
+
+
+def distance_series(
+    trace: Trace, spec: GroundingSpec, entities: EntityTable, rules: RuleSet
+) -> tuple[QuantitySeries, ...]:
+    """``act:Distance`` (metres) between the box centres of every pair the spec grounds, for
+    definitions with their own distance thresholds (``act:quantity act:Distance``); NaN where
+    either box is masked.
+
+    Only the declared pairs are measured (never all pairs): a definition comparing the
+    distance of two entities no pair group relates finds no series for them.
+    """
+    boxes = trace_boxes(trace)
+    centre = (boxes.lo + boxes.hi) / 2
+    centre[~boxes.valid] = np.nan
+    groups = [select_pairs(g, entities, rules) for g in spec.pairs]
+    pairs = np.concatenate([p for p in groups if p.shape[0]] or [np.zeros((0, 2), np.int64)])
+    if pairs.shape[0] == 0:
+        return ()
+    pairs = np.unique(pairs, axis=0)
+    d = np.linalg.norm(centre[:, pairs[:, 0]] - centre[:, pairs[:, 1]], axis=-1)
+    return (QuantitySeries(str(ACT.Distance), d, pairs, "m"),)

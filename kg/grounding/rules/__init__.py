@@ -1,7 +1,9 @@
-"""Rules: interaction and permission definitions read from ontology data
-(:func:`load_definitions`), their evaluation to a fixpoint with the grounding of every derived
-occurrence (:func:`evaluate`), robot control permissions (``poss_at``), and the online engine
-that does all of it window by window. The contract is ``docs/interactions.md``.
+"""Rules: interaction, fluent and permission definitions read from ontology data
+(:func:`load_definitions`), their evaluation with the grounding of every derived row
+(:func:`evaluate`), robot control permissions (``poss_at``), and the online engines
+(:class:`IncrementalEpisode`: bounded state, equal to batch; :class:`OnlineEpisode`: snapshots
+and permissions per window). The semantics is ``docs/rule-language.md`` and
+``docs/interactions.md``.
 
 >>> from kg.grounding.rules import load_definitions
 >>> rules = load_definitions()
@@ -16,6 +18,7 @@ from kg.grounding.rules.definitions import (
     RuleSet,
     load_definitions,
 )
+from kg.grounding.rules.incremental import IncrementalEpisode, QuantityStream, WindowResult
 from kg.grounding.rules.interactions import Evaluation, concat_facts, describe, evaluate
 from kg.grounding.rules.online_engine import OnlineEpisode, Snapshot, Stream, batch_episode
 from kg.grounding.rules.permissions import (
@@ -27,19 +30,24 @@ from kg.grounding.rules.permissions import (
     poss_at,
     read_plan,
 )
+from kg.grounding.rules.quantities import QuantitySeries
 
 __all__ = [
     "DefinitionError",
     "Evaluation",
+    "IncrementalEpisode",
     "InteractionDefinition",
     "OnlineEpisode",
     "PermissionAnswer",
     "PermissionDefinition",
     "PermissionResult",
+    "QuantitySeries",
+    "QuantityStream",
     "RobotPlan",
     "RuleSet",
     "Snapshot",
     "Stream",
+    "WindowResult",
     "batch_episode",
     "concat_facts",
     "describe",

@@ -476,16 +476,19 @@ def poss_at(
     *,
     rules: RuleSet | None = None,
     span: tuple[int, int] | None = None,
+    **evaluate_options,
 ) -> tuple[PermissionResult, Evaluation, Facts]:
     """Everything at once: plan facts, interactions, permissions.
 
     Returns ``(permissions, evaluation, facts with the plan facts)``; ask
-    ``permissions.poss_at(str(ACT.Enter), "corridor2", t)``.
+    ``permissions.poss_at(str(ACT.Enter), "corridor2", t)``. ``evaluate_options`` go to
+    :func:`kg.grounding.rules.interactions.evaluate` (``quantities``, ``rate_hz``,
+    ``n_frames``).
     """
     rules = rules if rules is not None else load_definitions()
     if span is None:
         span = (int(facts.begin.min()), int(facts.end.max())) if len(facts) else (0, 0)
     first_id = int(facts.fact_id.max()) + 1 if len(facts) else 0
     with_plan = concat_facts(facts, plan_facts(plan, entities, *span, first_id=first_id))
-    evaluation = evaluate(rules, with_plan, entities)
+    evaluation = evaluate(rules, with_plan, entities, **evaluate_options)
     return evaluate_permissions(rules, with_plan, entities, evaluation, span), evaluation, with_plan
