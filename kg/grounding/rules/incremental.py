@@ -52,7 +52,7 @@ from kg.grounding.facts import MAX_ARGS, EntityTable, Facts, Grounding
 from kg.grounding.rules.definition_checks import span_bound
 from kg.grounding.rules.definitions import RuleSet
 from kg.grounding.rules.interactions import CONTINUES, Evaluation, evaluate
-from kg.grounding.rules.matching import concat_facts
+from kg.grounding.rules.matching import concat_facts, sorted_unique
 from kg.grounding.rules.quantities import threshold_type
 from kg.grounding.time.online import OnlineHoldsIn
 
@@ -198,9 +198,7 @@ class IncrementalEpisode:
         self._history: Facts | None = None  # final rows of fluent classes still needed
         self._carried: Facts | None = None
         self._carried_edges: dict[int, np.ndarray] = {}  # carried row id -> (k, 2) src, cond
-        self._emitted_keys = np.zeros(0, dtype=np.dtype((np.void, 8 * (MAX_ARGS + 4))))
-        self._emitted_ids = np.zeros(0, np.int64)
-        self._emitted_ends = np.zeros(0, np.int64)
+        self._emitted = _EmittedKeys(MAX_ARGS + 4)
         self._type_codes: dict[str, int] = {}
         self._pointwise = frozenset(
             d.defines for d in rules.definitions if d.is_fluent or d.excepts
@@ -217,7 +215,7 @@ class IncrementalEpisode:
         carried rows and the keys of what was emitted recently."""
         return sum(
             len(x) for x in (self._kept, self._history, self._carried) if x is not None
-        ) + int(self._emitted_keys.size)
+        ) + len(self._emitted)
 
     # ------------------------------------------------------------------------------------
     def push(
@@ -292,25 +290,24 @@ class IncrementalEpisode:
             keep_after=keep_after,
         )
         d = ev.derived
-        final = self._final_rows(ev, facts, pending, frontier, final_window)
-        pointwise = np.isin(np.asarray(d.types, dtype=object)[d.type], list(self._pointwise))
+        edges = _Edges(ev)
+        final = self._final_rows(ev, edges, facts, frontier, final_window)
+        pointwise = self._pointwise_rows(d)
         # stable ids: a fluent row continuing a carried one keeps its id (so what refers to it
         # while it is open still names it when it is final)
         g = ev.grounding
         stable = np.full(len(d), -1, np.int64)
         cont = g.condition == g.condition_names.index(CONTINUES)
         if cont.any():
-            stable[np.searchsorted(d.fact_id, g.derived[cont])] = g.source[cont]
+            stable[edges.dst_row[cont]] = g.source[cont]
         # fluent rows final now are new (what was final before is not recomputed); an
         # interaction row may be derived again while its facts are kept: emitted once, by key
         bound = self._cut - (self._depth + 1) * (self.span + self.latency)
         monotone = np.flatnonzero(final & ~pointwise & ((d.end >= bound) | d.open_end))
-        keys = self._keys(_take(d, monotone, d.fact_id[monotone]))
-        seen = np.zeros(monotone.size, dtype=bool)
-        if self._emitted_keys.size and monotone.size:
-            pos = np.minimum(np.searchsorted(self._emitted_keys, keys), self._emitted_keys.size - 1)
-            seen = self._emitted_keys[pos] == keys
-            stable[monotone[seen]] = self._emitted_ids[pos[seen]]
+        keys = self._keys(d, monotone)
+        hashes = self._emitted.hash(keys)
+        seen, seen_ids = self._emitted.find(keys, hashes)
+        stable[monotone[seen]] = seen_ids
         emit = np.zeros(len(d), dtype=bool)
         emit[monotone[~seen]] = True
         emit |= final & pointwise
@@ -318,17 +315,14 @@ class IncrementalEpisode:
         fresh = rows[stable[rows] < 0]
         stable[fresh] = self._derived_ids + np.arange(fresh.size)
         self._derived_ids += fresh.size
-        new_keys = keys[~seen]
-        new_ids = stable[monotone[~seen]]
-        new_ends = np.where(d.open_end[monotone[~seen]], OPEN, d.end[monotone[~seen]])
-        all_keys = np.concatenate([self._emitted_keys, new_keys])
-        all_ids = np.concatenate([self._emitted_ids, new_ids])
-        all_ends = np.concatenate([self._emitted_ends, new_ends])
-        live = all_ends >= bound
-        order = np.argsort(all_keys[live], kind="stable")
-        self._emitted_keys = all_keys[live][order]
-        self._emitted_ids = all_ids[live][order]
-        self._emitted_ends = all_ends[live][order]
+        new = monotone[~seen]
+        self._emitted.update(
+            keys[~seen],
+            hashes[~seen],
+            stable[new],
+            np.where(d.open_end[new], OPEN, d.end[new]),
+            bound,
+        )
         if not final_window:  # the rows carried on get their ids now, so they can be named
             carry = np.flatnonzero(
                 pointwise & (d.begin < frontier) & (d.open_end | (d.end >= frontier))
@@ -337,43 +331,40 @@ class IncrementalEpisode:
             stable[fresh] = self._derived_ids + np.arange(fresh.size)
             self._derived_ids += fresh.size
         out = _take(d, rows, stable[rows])
-        grounding = self._grounding(ev, rows, stable)
+        grounding = self._grounding(ev, edges, rows, stable)
         provisional = _take(d, np.flatnonzero(~final), d.fact_id[~final])
         # state for the next window
         if not final_window:
-            self._next_state(ev, facts, new_inputs, final, stable, frontier, keep_after)
+            self._next_state(ev, edges, new_inputs, final, stable, frontier, keep_after)
         self._cut = frontier
         return WindowResult(
             t,
             out,
             grounding,
-            tuple(ev.definition_of[i] for i in rows.tolist()),
+            tuple(map(ev.definition_of.__getitem__, rows.tolist())),
             provisional,
             new_inputs if new_inputs is not None else _empty(d.types),
         )
 
-    def _final_rows(self, ev: Evaluation, facts, pending, frontier, final_window) -> np.ndarray:
+    def _final_rows(self, ev: Evaluation, edges, facts, frontier, final_window) -> np.ndarray:
         d, g = ev.derived, ev.grounding
         if final_window:
             return np.ones(len(d), dtype=bool)
         final = ~d.open_end & (d.end < frontier)
         # sources: input facts must begin before the frontier; derived ones must be final
+        late = np.zeros(len(g.source), dtype=bool)
         if facts is not None and len(g.source):
-            is_input = np.isin(g.source, facts.fact_id)
-            order = np.argsort(facts.fact_id)
-            pos = order[np.searchsorted(facts.fact_id[order], g.source[is_input])]
-            late = np.zeros(len(g.source), dtype=bool)
-            late[is_input] = facts.begin[pos] >= frontier - 1
-        else:
-            is_input = np.zeros(len(g.source), dtype=bool)
-            late = np.zeros(len(g.source), dtype=bool)
-        rid = np.searchsorted(d.fact_id, g.derived)
-        pointwise = np.isin(np.asarray(d.types, dtype=object)[d.type], list(self._pointwise))
+            # the ids of the few input facts that begin too late, looked up (not every
+            # source's fact: ~5,700 facts and ~4,000 edges a window on the benchmark stream)
+            late_ids = np.sort(facts.fact_id[facts.begin >= frontier - 1])
+            late = _lookup(late_ids, g.source)[0]
+        rid = edges.dst_row
+        pointwise = self._pointwise_rows(d)
         bad = np.zeros(len(d), dtype=bool)
         bad[rid[late & ~pointwise[rid]]] = True
         final &= ~bad
-        derived_src = ~is_input & np.isin(g.source, d.fact_id)
-        src_row = np.searchsorted(d.fact_id, g.source[derived_src])
+        derived_src = edges.src_is_row  # (input ids are never row ids)
+        src_row = edges.src_row[derived_src]
         dst_row = rid[derived_src]
         while True:
             bad = np.zeros(len(d), dtype=bool)
@@ -383,17 +374,18 @@ class IncrementalEpisode:
                 return final
             final = new
 
-    def _grounding(self, ev: Evaluation, rows: np.ndarray, stable: np.ndarray) -> Grounding:
+    def _grounding(self, ev: Evaluation, edges, rows, stable) -> Grounding:
         d, g = ev.derived, ev.grounding
         names = g.condition_names
-        wanted = np.isin(g.derived, d.fact_id[rows])
+        emitted = np.zeros(len(d), dtype=bool)
+        emitted[rows] = True
+        wanted = emitted[edges.dst_row]
         src = g.source[wanted]
-        dst = stable[np.searchsorted(d.fact_id, g.derived[wanted])]
+        dst = stable[edges.dst_row[wanted]]
         cond = g.condition[wanted].astype(np.int64)
         # derived sources: their stable ids; carried rows: the edges they stood for
-        is_row = np.isin(src, d.fact_id)
-        src = src.copy()
-        src[is_row] = stable[np.searchsorted(d.fact_id, src[is_row])]
+        is_row = edges.src_is_row[wanted]
+        src[is_row] = stable[edges.src_row[wanted][is_row]]
         cont = names.index(CONTINUES)
         extra_dst, extra_src, extra_cond = [], [], []
         for i in np.flatnonzero(cond == cont).tolist():
@@ -408,23 +400,34 @@ class IncrementalEpisode:
         cond = np.concatenate([cond[keep], *extra_cond])
         return Grounding(dst, src, cond.astype(np.int32), names)
 
-    def _next_state(self, ev, facts, new_inputs, final, stable, frontier, keep_after) -> None:
+    def _next_state(self, ev, edges, new_inputs, final, stable, frontier, keep_after) -> None:
         d, g = ev.derived, ev.grounding
         needed = ev.needed if ev.needed is not None else np.zeros(0, np.int64)
-        # transitively: the sources of needed derived rows (one pass per stratum at most)
+        # transitively: the sources of needed derived rows (one pass per stratum at most),
+        # as a mask over the rows
+        is_row, row = edges.lookup(needed)
+        marked = np.zeros(len(d), dtype=bool)
+        marked[row[is_row]] = True
         while True:
-            more = g.source[np.isin(g.derived, needed)]
-            grown = np.union1d(needed, more)
-            if grown.size == needed.size:
+            to_row = marked[edges.dst_row] & edges.src_is_row
+            more = edges.src_row[to_row]
+            more = more[~marked[more]]
+            if more.size == 0:
                 break
-            needed = grown
+            marked[more] = True
+        # the input facts among them (the kept facts are inputs)
+        needed = sorted_unique(
+            np.concatenate([needed[~is_row], g.source[marked[edges.dst_row] & ~edges.src_is_row]])
+        )
         # final input facts still needed (pending ones come back from the trackers)
         candidates = [p for p in (self._kept, new_inputs) if p is not None]
         if candidates:
             kept = concat_facts(*candidates)
-            keep = (kept.end >= keep_after) | np.isin(kept.fact_id, needed)
+            keep = kept.end >= keep_after
+            old = np.flatnonzero(~keep)  # the others are kept if something needs them
+            keep[old] = _lookup(needed, kept.fact_id[old])[0]
             self._kept = _take(kept, np.flatnonzero(keep), kept.fact_id[keep])
-        pointwise = np.isin(np.asarray(d.types, dtype=object)[d.type], list(self._pointwise))
+        pointwise = self._pointwise_rows(d)
         # final rows of fluent classes, as facts for the patterns that use them
         hist = np.flatnonzero(pointwise & final & (d.end >= keep_after))
         new_hist = _take(d, hist, stable[hist])
@@ -438,44 +441,147 @@ class IncrementalEpisode:
             pointwise & (d.begin < frontier) & (d.open_end | (d.end >= frontier))
         )
         ids = stable[carry]
-        order = np.argsort(g.derived, kind="stable")
-        gd = g.derived[order]
-        cont = g.condition_names.index(CONTINUES)
-        edges: dict[int, np.ndarray] = {}
-        lo = np.searchsorted(gd, d.fact_id[carry], side="left")
-        hi = np.searchsorted(gd, d.fact_id[carry], side="right")
-        for new_id, a, b in zip(ids.tolist(), lo.tolist(), hi.tolist(), strict=True):
-            sel = order[a:b]
-            src, cond = g.source[sel], g.condition[sel].astype(np.int64)
-            own = cond != cont
-            parts = [np.stack([src[own], cond[own]], axis=1)]
-            parts += [
-                self._carried_edges[s] for s in src[~own].tolist() if s in self._carried_edges
-            ]
-            edges[new_id] = np.unique(np.concatenate(parts), axis=0)
+        carried_edges: dict[int, np.ndarray] = {}
+        if carry.size:
+            order = np.argsort(g.derived, kind="stable")
+            gd = g.derived[order]
+            cont = g.condition_names.index(CONTINUES)
+            lo = np.searchsorted(gd, d.fact_id[carry], side="left")
+            hi = np.searchsorted(gd, d.fact_id[carry], side="right")
+            for new_id, a, b in zip(ids.tolist(), lo.tolist(), hi.tolist(), strict=True):
+                sel = order[a:b]
+                src, cond = g.source[sel], g.condition[sel].astype(np.int64)
+                own = cond != cont
+                parts = [np.stack([src[own], cond[own]], axis=1)]
+                parts += [
+                    self._carried_edges[s] for s in src[~own].tolist() if s in self._carried_edges
+                ]
+                carried_edges[new_id] = np.unique(np.concatenate(parts), axis=0)
         self._carried = _take(d, carry, ids)
-        self._carried_edges = edges
+        self._carried_edges = carried_edges
 
-    def _keys(self, f: Facts) -> np.ndarray:
-        """One opaque (void) value per row: (type, args, begin, end, open), comparable and
-        sortable across windows (types are numbered once)."""
+    def _pointwise_rows(self, d: Facts) -> np.ndarray:
+        """Mask of the rows of ``d`` whose class is pointwise (a lookup per type: ``np.isin``
+        on the rows' class names cost ~1 ms a window)."""
+        lut = np.array([t in self._pointwise for t in d.types], dtype=bool)
+        return lut[d.type] if len(d) else np.zeros(0, dtype=bool)
+
+    def _keys(self, f: Facts, rows: np.ndarray) -> np.ndarray:
+        """One row of int64 per row ``rows`` of ``f``: (type, args, begin, end, open),
+        comparable across windows (types are numbered once)."""
         code = np.array(
             [self._type_codes.setdefault(t, len(self._type_codes)) for t in f.types], np.int64
         )
-        cols = np.column_stack(
-            [
-                code[f.type] if len(f) else np.zeros(0, np.int64),
-                f.args,
-                f.begin,
-                f.end,
-                f.open_end.astype(np.int64),
-            ]
-        ).astype(np.int64)
-        # big-endian bytes sort like the numbers they hold (all non-negative but args' -1:
-        # shifted by one)
-        cols[:, 1 : 1 + f.args.shape[1]] += 1
-        cols = np.ascontiguousarray(cols.astype(">i8"))
-        return cols.view(np.dtype((np.void, 8 * cols.shape[1]))).reshape(-1)
+        keys = np.empty((rows.size, 4 + f.args.shape[1]), np.int64)
+        keys[:, 0] = code[f.type[rows]] if rows.size else 0
+        keys[:, 1:-3] = f.args[rows]
+        keys[:, -3] = f.begin[rows]
+        keys[:, -2] = f.end[rows]
+        keys[:, -1] = f.open_end[rows]
+        return keys
+
+
+def _rows_equal(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Which rows of two 2-D arrays of one shape are equal. With 8 columns the row's 8
+    comparisons are one 64-bit word (``(a == b).all(axis=1)`` took ~45 µs for the keys of a
+    window, this ~9 µs; comparing the rows as byte strings ~110 µs)."""
+    eq = a == b
+    if eq.shape[1] != 8:
+        return eq.all(axis=1)
+    return np.ascontiguousarray(eq).view(np.uint64).reshape(-1) == np.uint64(0x0101010101010101)
+
+
+class _EmittedKeys:
+    """The keys of the rows emitted recently (:meth:`IncrementalEpisode._keys`), with their
+    ids and ends, to find rows derived again.
+
+    Looked up by a 64-bit hash of the key, sorted (``searchsorted`` on integers), then
+    compared whole, so equal hashes of different keys cost a slower comparison, never a wrong
+    answer. The keys stay where they were written (a buffer compacted when full); the
+    sorted arrays hold their positions, so a window moves four numbers per key, not the key.
+    (Keys as opaque byte strings, sorted and searched as such, took ~0.8 ms a window of the
+    benchmark stream.)"""
+
+    #: odd multipliers of the hash (a dot product modulo 2**64, then a murmur3 finaliser)
+    _MIX = np.array(
+        [
+            0x9E3779B97F4A7C15,
+            0xBF58476D1CE4E5B9,
+            0x94D049BB133111EB,
+            0xD6E8FEB86659FD93,
+            0xA0761D6478BD642F,
+            0xE7037ED1A0B428DB,
+            0x8EBC6AF09C88C6E3,
+            0x589965CC75374CC3,
+            0x1D8E4E27C47D124F,
+            0xC2B2AE3D27D4EB4F,
+        ],
+        dtype=np.uint64,
+    )
+
+    def __init__(self, width: int) -> None:
+        self._buffer = np.zeros((0, width), np.int64)  # keys as written; rows < _used
+        self._used = 0
+        self.hashes = np.zeros(0, np.uint64)  # sorted; ``at``, ``ids``, ``ends`` alike
+        self.at = np.zeros(0, np.int64)  # the key's row in the buffer
+        self.ids = np.zeros(0, np.int64)
+        self.ends = np.zeros(0, np.int64)
+
+    def __len__(self) -> int:
+        return int(self.hashes.size)
+
+    def hash(self, keys: np.ndarray) -> np.ndarray:
+        h = keys.view(np.uint64) @ self._MIX[: keys.shape[1]]
+        h ^= h >> np.uint64(33)
+        h *= np.uint64(0xFF51AFD7ED558CCD)
+        h ^= h >> np.uint64(33)
+        return h
+
+    def find(self, keys: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Which rows of ``keys`` (with hashes ``h``) were emitted, and their ids."""
+        seen = np.zeros(keys.shape[0], dtype=bool)
+        if not len(self) or not keys.shape[0]:
+            return seen, np.zeros(0, np.int64)
+        n = len(self)
+        # sorted queries make the binary searches ~3x faster
+        order = np.argsort(h)
+        lo = np.empty(h.size, np.int64)
+        lo[order] = np.searchsorted(self.hashes, h[order])
+        at = np.minimum(lo, n - 1)
+        hit = self.hashes[at] == h
+        more = hit & (self.hashes[np.minimum(lo + 1, n - 1)] == h) & (lo + 1 < n)
+        seen = hit & ~more & _rows_equal(self._buffer[self.at[at]], keys)
+        for i in np.flatnonzero(more).tolist():  # equal hashes: compare each key
+            for j in range(int(lo[i]), n):
+                if self.hashes[j] != h[i]:
+                    break
+                if (self._buffer[self.at[j]] == keys[i]).all():
+                    seen[i], at[i] = True, j
+                    break
+        return seen, self.ids[at[seen]]
+
+    def update(self, keys, h, ids, ends, bound: int) -> None:
+        """Add rows (not emitted before; hashes ``h``), drop those ending before ``bound``."""
+        m = keys.shape[0]
+        if self._used + m > self._buffer.shape[0]:  # full: keep what stays, make room
+            live = self.ends >= bound
+            kept = self._buffer[self.at[live]]
+            self._buffer = np.zeros((max(2 * (kept.shape[0] + m), 1024), keys.shape[1]), np.int64)
+            self._buffer[: kept.shape[0]] = kept
+            self._used = kept.shape[0]
+            self.hashes, self.ids, self.ends = self.hashes[live], self.ids[live], self.ends[live]
+            self.at = np.arange(self._used, dtype=np.int64)
+        self._buffer[self._used : self._used + m] = keys
+        at = np.arange(self._used, self._used + m, dtype=np.int64)
+        self._used += m
+        all_hashes = np.concatenate([self.hashes, h])
+        all_at = np.concatenate([self.at, at])
+        all_ids = np.concatenate([self.ids, ids])
+        all_ends = np.concatenate([self.ends, ends])
+        live = np.flatnonzero(all_ends >= bound)
+        live = live[np.argsort(all_hashes[live], kind="stable")]
+        self.hashes, self.at = all_hashes[live], all_at[live]
+        self.ids, self.ends = all_ids[live], all_ends[live]
 
 
 def _symmetric(rules: RuleSet, quantity: str) -> bool:
@@ -491,6 +597,47 @@ def _seconds_gaps(rules: RuleSet, rate_hz: float | None) -> int:
             if t.max_gap_seconds is not None and rate_hz is not None:
                 worst = max(worst, int(np.floor(t.max_gap_seconds * rate_hz + 1e-9)))
     return worst
+
+
+class _Edges:
+    """The grounding edges of an evaluation with the rows of ``derived`` they name: the row
+    of each edge's derived end (``dst_row``) and of its source where that is a derived row
+    (``src_is_row``, ``src_row``).
+
+    ``evaluate`` numbers the derived rows consecutively from one past every id it was given,
+    so a row is its id minus the first one; a search (``searchsorted``, ~8 per window of the
+    benchmark stream, ~1 ms) only where the ids are not consecutive or a threshold run's id
+    falls among them."""
+
+    def __init__(self, ev: Evaluation) -> None:
+        d, g = ev.derived, ev.grounding
+        self.ids, self.n = d.fact_id, len(d)
+        self.first = int(d.fact_id[0]) if self.n else 0
+        offsets = self.n == 0 or bool((np.diff(d.fact_id) == 1).all())
+        if offsets and ev.measured is not None and len(ev.measured):
+            m = ev.measured.fact_id - self.first
+            offsets = not ((m >= 0) & (m < self.n)).any()
+        self._offsets = offsets
+        # every edge's derived end is a row of ``derived``
+        self.dst_row = g.derived - self.first if offsets else np.searchsorted(d.fact_id, g.derived)
+        self.src_is_row, self.src_row = self.lookup(g.source)
+
+    def lookup(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Which ``ids`` are derived rows, and their rows (meaningless where they are not)."""
+        if not self._offsets:
+            return _lookup(self.ids, ids)
+        row = ids - self.first
+        return (row >= 0) & (row < self.n), row
+
+
+def _lookup(sorted_ids: np.ndarray, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Which of ``ids`` are in ``sorted_ids`` (sorted, unique), and where: ``np.isin`` by
+    binary search, as ``np.isin`` sorts both sides on every call (the windows' id sets are
+    sorted already; ~3 ms a window on the benchmark stream)."""
+    if sorted_ids.size == 0:
+        return np.zeros(ids.shape, dtype=bool), np.zeros(ids.shape, dtype=np.intp)
+    pos = np.minimum(np.searchsorted(sorted_ids, ids), sorted_ids.size - 1)
+    return sorted_ids[pos] == ids, pos
 
 
 def _take(f: Facts, rows: np.ndarray, ids: np.ndarray) -> Facts:

@@ -43,6 +43,7 @@ the conditions matched and joined (vectorised: numpy sorting and ``searchsorted`
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
@@ -61,7 +62,7 @@ from kg.grounding.rules.definitions import (
     qname,
 )
 from kg.grounding.rules.inertia import simple_fluent_rows
-from kg.grounding.rules.matching import Matcher, concat_facts, dense_key
+from kg.grounding.rules.matching import Matcher, concat_facts, dense_key, sorted_unique
 from kg.grounding.rules.patterns import Rows, match_pattern
 from kg.grounding.rules.quantities import QuantitySeries
 from kg.grounding.rules.row_sets import SHARES_TIME, drop_short, merge_rows, subtract_excepts
@@ -150,11 +151,17 @@ class _Accumulator:
             )
         # first occurrence of every distinct row (old rows come first; the sort is stable)
         used = np.flatnonzero((a_all != NO_ARG).any(axis=0)).tolist() if n_old + n_new else []
-        k_args = dense_key([a_all[:, c] for c in used], self.n_entities)
         b_all, e_all = b_all.astype(np.int64, copy=False), e_all.astype(np.int64, copy=False)
         span = int(e_all.max()) + 1
         k_time = (b_all * span + e_all) * 2 + o_all.astype(np.int64)
         t_max = int(k_time.max()) + 1
+        # the arguments' key: any with equal keys for equal tuples will do (the first row of
+        # each is the same); mixed radix when it fits one sort key with the time, which
+        # spares ranking them (~80 µs for the four arguments of a put-down), else ranks
+        cols = [a_all[:, c] for c in used]
+        k_args = _mixed_radix(cols, self.n_entities, (2**62) // t_max)
+        if k_args is None:
+            k_args = dense_key(cols, self.n_entities)
         if int(k_args.max()) < (2**62) // t_max:  # one sort key
             k_one = k_args * t_max + k_time
             order = np.argsort(k_one, kind="stable")
@@ -190,6 +197,18 @@ class _Accumulator:
         else:
             self.def_iris.extend(definition[i] for i in fresh.tolist())
         return facts
+
+
+def _mixed_radix(cols: list[np.ndarray], n_entities: int, below: int) -> np.ndarray | None:
+    """Tuples of entity columns (-1 allowed) as mixed-radix int64 keys, if every key is
+    below ``below`` (else None): equal keys for equal tuples, in the tuples' order."""
+    base = n_entities + 1
+    if base ** len(cols) > below:
+        return None
+    key = np.zeros(cols[0].shape[0] if cols else 0, np.int64)
+    for c in cols:
+        key = key * base + (c + 1)
+    return key
 
 
 def evaluate(
@@ -262,17 +281,17 @@ def evaluate(
     """
     if len(facts) and facts.args.max(initial=-1) >= len(entities.names):
         raise ValueError("evaluate: facts refer to entity indices beyond the entity table")
-    resolved, parameters = resolve(rules, rate_hz)
+    resolved, parameters = _resolved(rules, rate_hz)
     data_end = int(n_frames) if n_frames is not None else int(facts.end.max(initial=0))
     parameters["n_frames"] = data_end
     matcher = Matcher(rules, entities, quantities)
     matcher.add(facts)
-    types = rules.defined_classes
+    types = _defined_classes(rules)
     first_id = int(facts.fact_id.max()) + 1 if len(facts) else 0
     if carried is not None and len(carried):  # derived ids must not collide with carried ones
         first_id = max(first_id, int(carried.fact_id.max()) + 1)
     acc = _Accumulator(types, first_id, len(entities.names))
-    names = condition_names(rules)
+    names = _condition_names(rules)
     iterations = 0
     needed: list[np.ndarray] = []
     carried_rows = _carried_rows(carried, types, names) if carried is not None else {}
@@ -359,7 +378,8 @@ def evaluate(
     measured = concat_facts(*matcher.measured) if matcher.measured else None
     if keep_after is not None:
         live = derived.open_end | (derived.end >= keep_after)
-        g_live = np.isin(g[0], derived.fact_id[live])
+        # every edge's derived row is in ``derived``, numbered from ``first_id`` on
+        g_live = live[g[0] - first_id]
         needed.append(g[1][g_live])
     return Evaluation(
         derived,
@@ -368,12 +388,64 @@ def evaluate(
         iterations,
         measured,
         parameters,
-        np.unique(np.concatenate(needed)) if keep_after is not None and needed else None,
+        sorted_unique(np.concatenate(needed)) if keep_after is not None and needed else None,
     )
 
 
 #: The grounding label of a row's link to the row it continues from the previous window.
 CONTINUES = "(continues)"
+
+#: Per rule set (by identity, with a weak reference to check it): what :func:`evaluate`
+#: derives from the rule set alone, computed once (the incremental engine evaluates once per
+#: window; :func:`resolve` alone took ~0.2 ms a window of the benchmark stream).
+_PER_RULES: dict[int, tuple[weakref.ref, dict]] = {}
+
+
+def _per_rules(rules: RuleSet) -> dict:
+    """The cache of ``rules`` (a rule set is frozen but not hashable; the entry is dropped
+    when it is collected)."""
+    hit = _PER_RULES.get(id(rules))
+    if hit is not None and hit[0]() is rules:
+        return hit[1]
+    cache: dict = {}
+    key = id(rules)
+
+    def drop(_ref) -> None:
+        entry = _PER_RULES.get(key)
+        if entry is not None and entry[1] is cache:
+            del _PER_RULES[key]
+
+    _PER_RULES[key] = (weakref.ref(rules, drop), cache)
+    return cache
+
+
+def _resolved(rules: RuleSet, rate_hz: float | None):
+    """:func:`resolve`, cached per rule set and rate; the parameters are a fresh copy (the
+    caller owns them)."""
+    cache = _per_rules(rules)
+    key = ("resolve", rate_hz)
+    if key not in cache:
+        cache[key] = resolve(rules, rate_hz)
+    resolved, parameters = cache[key]
+    return resolved, _copy_dicts(parameters)
+
+
+def _copy_dicts(x):
+    return {k: _copy_dicts(v) for k, v in x.items()} if isinstance(x, dict) else x
+
+
+def _defined_classes(rules: RuleSet) -> tuple[str, ...]:
+    cache = _per_rules(rules)
+    if "defined" not in cache:
+        cache["defined"] = rules.defined_classes
+    return cache["defined"]
+
+
+def _condition_names(rules: RuleSet) -> tuple[str, ...]:
+    cache = _per_rules(rules)
+    if "names" not in cache:
+        cache["names"] = condition_names(rules)
+    return cache["names"]
 
 
 def _select(rows: Rows, keep: np.ndarray) -> Rows:

@@ -14,6 +14,7 @@ ends follow :mod:`kg.base.intervals`. Used by :mod:`kg.grounding.rules.interacti
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -35,6 +36,7 @@ __all__ = [
     "dense_key",
     "join_condition",
     "joint_keys",
+    "sorted_unique",
 ]
 
 #: Fact ids of the threshold runs of quantity conditions (apart from input and derived ids).
@@ -51,12 +53,15 @@ def concat_facts(*tables: Facts) -> Facts:
     index = {t: i for i, t in enumerate(types)}
     parts = []
     for f in tables:
+        if f.types == types[: len(f.types)]:  # numbered alike: no remapping
+            parts.append(f.type)
+            continue
         remap = np.array([index[t] for t in f.types], dtype=np.int32)
         parts.append(remap[f.type] if len(f) else np.zeros(0, np.int32))
     cat = np.concatenate
     return Facts(
         types,
-        cat(parts).astype(np.int32) if parts else np.zeros(0, np.int32),
+        cat(parts).astype(np.int32, copy=False) if parts else np.zeros(0, np.int32),
         cat([f.args for f in tables]) if tables else np.zeros((0, MAX_ARGS), np.int64),
         cat([f.begin for f in tables]) if tables else np.zeros(0, np.int64),
         cat([f.end for f in tables]) if tables else np.zeros(0, np.int64),
@@ -77,7 +82,7 @@ class _Table:
             else np.zeros(len(facts.types), np.int64)
         )
         self.starts = np.concatenate([[0], np.cumsum(counts)])
-        self.present = frozenset(t for t, c in zip(facts.types, counts, strict=True) if c)
+        self.present = frozenset(t for t, c in zip(facts.types, counts.tolist(), strict=True) if c)
 
     def rows(self, type_index: int) -> np.ndarray:
         return self.order[self.starts[type_index] : self.starts[type_index + 1]]
@@ -129,6 +134,177 @@ class Matches:
         )
 
 
+class _Static:
+    """What matching needs that depends only on a rule set and an entity table: class masks,
+    ancestors, name ranks, and per condition class which fact types it takes and how. Shared
+    by the Matchers of the pair (:func:`_static_for`): evaluating a window of the benchmark
+    stream built the masks again for ~0.7 ms, and the ontology lookups of every condition
+    another ~1 ms. Masks are read-only."""
+
+    def __init__(self, rules: RuleSet, entities: EntityTable) -> None:
+        # no reference to ``rules`` or ``entities`` themselves: the cache of _static_for
+        # holds this while they live, and must not keep them alive
+        self.onto = onto = rules.ontology
+        self.names, self.classes = entities.names, entities.classes
+        self.n = len(entities.names)
+        self.defined = frozenset(rules.defined_classes)
+        self._roles: dict[str, tuple[str, ...]] = {}
+        for d in rules.definitions:  # as RuleSet.roles_of: the first definition of a class
+            self._roles.setdefault(d.defines, d.roles)
+        self._interactions = onto.closure(str(QS.Interaction))
+        self._inputs = onto.closure(str(ACT.InputFluent))
+        self._is_a: dict[tuple[str, ...], np.ndarray] = {}
+        self._var_masks: dict[tuple, np.ndarray | None] = {}
+        self._admits_none: dict[tuple, bool] = {}
+        self._matchable: dict[str, frozenset[str]] = {}
+        self._plans: dict[tuple, tuple | None] = {}
+        self._table_plans: dict[tuple, list[tuple[int, tuple]]] = {}
+        self._name_rank: np.ndarray | None = None
+        self._class_index: np.ndarray | None = None
+        depth = []
+        parent = np.asarray(entities.part_of, dtype=np.int64)
+        current = parent.copy()
+        for _ in range(max(self.n, 1)):
+            if not (current >= 0).any():
+                break
+            depth.append(current)
+            current = np.where(current >= 0, parent[np.maximum(current, 0)], -1)
+        self.ancestors = np.stack(depth, axis=1) if depth else np.full((self.n, 1), -1)
+        self.ancestors.setflags(write=False)
+        self.part_of = parent.copy()  # to notice a table whose part-of links were changed
+
+    def is_a(self, alternatives: tuple[str, ...]) -> np.ndarray:
+        mask = self._is_a.get(alternatives)
+        if mask is None:
+            below = set().union(*(self.onto.closure(k) for k in alternatives))
+            mask = np.array([c in below for c in self.classes] + [False], dtype=bool)
+            mask.setflags(write=False)
+            self._is_a[alternatives] = mask
+        return mask
+
+    def var_mask(self, alts, banned) -> np.ndarray | None:
+        key = (alts, banned)
+        if key in self._var_masks:
+            return self._var_masks[key]
+        mask = None
+        if alts or banned:
+            mask = np.ones(self.n + 1, dtype=bool)
+            for alt in alts or ():
+                mask &= self.is_a(alt)
+            if banned:
+                mask &= ~self.is_a(banned)
+            mask[-1] = False  # index -1 (no entity) never satisfies a class constraint
+            mask.setflags(write=False)
+        self._var_masks[key] = mask
+        return mask
+
+    def admits_none(self, alts, banned) -> bool:
+        """Whether no entity meets the constraints of :meth:`var_mask`."""
+        key = (alts, banned)
+        if key not in self._admits_none:
+            mask = self.var_mask(alts, banned)
+            self._admits_none[key] = mask is not None and not mask[:-1].any()
+        return self._admits_none[key]
+
+    def name_rank(self) -> np.ndarray:
+        if self._name_rank is None:
+            order = sorted(range(self.n), key=lambda i: self.names[i])
+            rank = np.empty(self.n + 1, dtype=np.int64)
+            rank[order] = np.arange(self.n)
+            rank[-1] = -1
+            rank.setflags(write=False)
+            self._name_rank = rank
+        return self._name_rank
+
+    def class_index(self) -> np.ndarray:
+        if self._class_index is None:
+            codes = {c: i for i, c in enumerate(dict.fromkeys(self.classes))}
+            index = np.array([codes[c] for c in self.classes] + [-1], dtype=np.int64)
+            index.setflags(write=False)
+            self._class_index = index
+        return self._class_index
+
+    def matchable(self, fact_type: str) -> frozenset[str]:
+        """The fact types a condition on ``fact_type`` can take (its closure, and the base
+        closure of a restricted class)."""
+        out = self._matchable.get(fact_type)
+        if out is None:
+            onto = self.onto
+            restricted = onto.restricted(fact_type)
+            out = onto.closure(fact_type) | (restricted[0] if restricted is not None else set())
+            self._matchable[fact_type] = out
+        return out
+
+    def table_plans(
+        self, fact_type: str, roles: tuple[str, ...], types: tuple[str, ...]
+    ) -> list[tuple[int, tuple]]:
+        """(type index, :meth:`type_plan`) of the types of a table that match."""
+        key = (fact_type, roles, types)
+        plans = self._table_plans.get(key)
+        if plans is None:
+            if len(self._table_plans) > 4096:  # tables of ever new type lists: start again
+                self._table_plans.clear()
+            plans = [(ti, p) for ti, t in enumerate(types) if (p := self.type_plan(*key[:2], t))]
+            self._table_plans[key] = plans
+        return plans
+
+    def type_plan(self, fact_type: str, roles: tuple[str, ...], t: str) -> tuple | None:
+        """How facts of type ``t`` match a condition on ``fact_type`` with ``roles``: (the
+        argument restrictions to check, the argument positions of the roles, whether ``t``
+        is derived or an interaction, whether it is an input fluent); None: they do not."""
+        key = (fact_type, roles, t)
+        if key in self._plans:
+            return self._plans[key]
+        onto = self.onto
+        plan = None
+        extra: tuple[tuple[int, str], ...] = ()
+        restricted = onto.restricted(fact_type)
+        matched = t in onto.closure(fact_type)
+        if not matched and restricted is not None and t in restricted[0]:
+            matched, extra = True, restricted[1]
+        if matched:
+            pos = self._positions(t, roles)
+            if pos is not None:
+                defined = t in self.defined or t in self._interactions
+                plan = (extra, pos, defined, t in self._inputs)
+        self._plans[key] = plan
+        return plan
+
+    def _positions(self, type_iri: str, wanted: tuple[str, ...]) -> list[int] | None:
+        roles = self._roles.get(type_iri) if type_iri in self.defined else None
+        roles = roles if roles is not None else FLUENT_ROLES
+        if any(r not in roles for r in wanted):
+            return None
+        return [roles.index(r) for r in wanted]
+
+
+#: (id of rule set, id of entity table) -> (weak references to both, their _Static).
+_STATICS: dict[tuple[int, int], tuple[weakref.ref, weakref.ref, _Static]] = {}
+
+
+def _static_for(rules: RuleSet, entities: EntityTable) -> _Static:
+    """The :class:`_Static` of this rule set and entity table, made once while both live
+    (keyed by identity: neither is hashable; an entry is dropped when either is collected)."""
+    key = (id(rules), id(entities))
+    hit = _STATICS.get(key)
+    if (
+        hit is not None
+        and hit[0]() is rules
+        and hit[1]() is entities
+        and np.array_equal(hit[2].part_of, entities.part_of)  # (a frozen table's array)
+    ):
+        return hit[2]
+    static = _Static(rules, entities)
+
+    def drop(_ref, key=key) -> None:
+        entry = _STATICS.get(key)
+        if entry is not None and entry[2] is static:
+            del _STATICS[key]
+
+    _STATICS[key] = (weakref.ref(rules, drop), weakref.ref(entities, drop), static)
+    return static
+
+
 class Matcher:
     """Matches conditions against fact tables, for one rule set and one entity table.
 
@@ -145,78 +321,37 @@ class Matcher:
         self.measured: list[Facts] = []
         self._measured_types: dict[tuple, str] = {}
         self.n = len(entities.names)
-        self.defined = set(rules.defined_classes)
+        # what depends only on the rule set and the entity table is shared by every Matcher
+        # of the pair (the incremental engine evaluates once per window)
+        self._static = _static_for(rules, entities)
+        self.defined = self._static.defined
         self.tables: list[_Table] = []
         self._cache: dict[tuple, Matches] = {}
-        self._is_a: dict[tuple[str, ...], np.ndarray] = {}
-        depth = []
-        parent = np.asarray(entities.part_of, dtype=np.int64)
-        current = parent.copy()
-        for _ in range(max(self.n, 1)):
-            if not (current >= 0).any():
-                break
-            depth.append(current)
-            current = np.where(current >= 0, parent[np.maximum(current, 0)], -1)
-        self.ancestors = np.stack(depth, axis=1) if depth else np.full((self.n, 1), -1)
+        self.ancestors = self._static.ancestors
 
     def add(self, facts: Facts) -> None:
         self.tables.append(_Table(facts))
 
     def is_a(self, alternatives: tuple[str, ...]) -> np.ndarray:
-        """Mask over entities: the entity's class is below any of ``alternatives``.
-
-        Cached per instance (a cache on the method would keep every Matcher alive)."""
-        mask = self._is_a.get(alternatives)
-        if mask is None:
-            below = set().union(*(self.rules.ontology.closure(k) for k in alternatives))
-            mask = np.array([c in below for c in self.entities.classes] + [False], dtype=bool)
-            self._is_a[alternatives] = mask
-        return mask
+        """Mask over entities: the entity's class is below any of ``alternatives``
+        (read-only; cached per rule set and entity table)."""
+        return self._static.is_a(alternatives)
 
     def var_mask(self, variables: Variables, var: str) -> np.ndarray | None:
         """Mask over entities (and the trailing "no entity" slot): the classes ``var`` must
         have (every constraint, any of its alternatives) and must not have; None: no
-        constraint."""
-        alts = variables.classes.get(var)
-        banned = variables.excluded.get(var)
-        if not alts and not banned:
-            return None
-        mask = np.ones(self.n + 1, dtype=bool)
-        for alt in alts or ():
-            mask &= self.is_a(alt)
-        if banned:
-            mask &= ~self.is_a(banned)
-        mask[-1] = False  # index -1 (no entity) never satisfies a class constraint
-        return mask
-
-    def _positions(self, type_iri: str, wanted: tuple[str, ...]) -> list[int] | None:
-        roles = self.rules.roles_of(type_iri) if type_iri in self.defined else None
-        roles = roles if roles is not None else FLUENT_ROLES
-        if any(r not in roles for r in wanted):
-            return None
-        return [roles.index(r) for r in wanted]
+        constraint (read-only; cached per rule set and entity table)."""
+        return self._static.var_mask(variables.classes.get(var), variables.excluded.get(var))
 
     def name_rank(self) -> np.ndarray:
         """Per entity, its rank in the order of entity names (for ``act:precedes``), with a
         trailing slot for "no entity"."""
-        rank = getattr(self, "_name_rank", None)
-        if rank is None:
-            order = sorted(range(self.n), key=lambda i: self.entities.names[i])
-            rank = np.empty(self.n + 1, dtype=np.int64)
-            rank[order] = np.arange(self.n)
-            rank[-1] = -1
-            self._name_rank = rank
-        return rank
+        return self._static.name_rank()
 
     def class_index(self) -> np.ndarray:
         """Per entity, an index of its recorded class (for ``act:sameClassAs``), with -1 for
         the trailing "no entity" slot."""
-        index = getattr(self, "_class_index", None)
-        if index is None:
-            codes = {c: i for i, c in enumerate(dict.fromkeys(self.entities.classes))}
-            index = np.array([codes[c] for c in self.entities.classes] + [-1], dtype=np.int64)
-            self._class_index = index
-        return index
+        return self._static.class_index()
 
     def _threshold_type(self, cond: Condition) -> str:
         """Threshold runs of a quantity condition, as a table of their own (computed once per
@@ -259,8 +394,18 @@ class Matcher:
         An event condition gives one row per event, as the one-frame interval ``[t, t + 1)``
         of the frame ``t`` it happens at (docs/rule-language.md)."""
         roles = tuple(a.role for a in cond.arguments)
-        if cond.quantity is not None:
-            raw = self._raw(self._threshold_type(cond), roles, coalesce=False)
+        threshold = self._threshold_type(cond) if cond.quantity is not None else None
+        variables_of = dict.fromkeys(a.variable for a in cond.arguments)
+        constraints = {
+            v: (variables.classes.get(v), variables.excluded.get(v)) for v in variables_of
+        }
+        if any(self._static.admits_none(*c) for c in constraints.values()):
+            # a variable no entity can bind: nothing matches, whatever the facts (skips the
+            # facts' gathering and coalescing, ~0.4 ms for qs:Discrete on the benchmark)
+            z = np.zeros(0, np.int64)
+            return Matches({v: z for v in variables_of}, z, z, np.zeros(0, dtype=bool), z)
+        if threshold is not None:
+            raw = self._raw(threshold, roles, coalesce=False)
         elif cond.event == "instant":
             raw = self._raw(cond.fact_type, roles, coalesce=False)
             raw = _points(raw, raw.begin, np.ones(len(raw), dtype=bool))
@@ -279,7 +424,7 @@ class Matcher:
             else:
                 cols[a.variable] = col
         for var, col in cols.items():
-            mask = self.var_mask(variables, var)
+            mask = self._static.var_mask(*constraints[var])
             if mask is not None:
                 keep &= mask[col]
         rel = Matches(cols, raw.begin, raw.end, raw.open, raw.ref, raw.group_ptr, raw.group_ids)
@@ -290,47 +435,44 @@ class Matcher:
         fluents (``coalesce`` None), always (True: ``act:maximal``) or never (False: events,
         thresholds). Cached per fact type, roles, coalescing and the tables that hold matching
         facts (derived facts come in new tables)."""
-        onto = self.rules.ontology
-        full = onto.closure(fact_type)
-        restricted = onto.restricted(fact_type)
-        base = restricted[0] if restricted is not None else frozenset()
+        static = self._static
+        matchable = static.matchable(fact_type)
         relevant = tuple(
-            i for i, tb in enumerate(self.tables) if any(t in full or t in base for t in tb.present)
+            i for i, tb in enumerate(self.tables) if not matchable.isdisjoint(tb.present)
         )
         key = (fact_type, roles, relevant, coalesce)
         if key in self._cache:
             return self._cache[key]
-        interactions = onto.closure(str(QS.Interaction))
         parts: list[tuple[np.ndarray, ...]] = []
         n_types = 0
         any_defined = False
         any_input = False
-        inputs = onto.closure(str(ACT.InputFluent))
         for table in (self.tables[i] for i in relevant):
             f = table.facts
-            for ti, t in enumerate(f.types):
-                extra: tuple[tuple[int, str], ...] = ()
-                if t in full:
-                    pass
-                elif restricted is not None and t in restricted[0]:
-                    extra = restricted[1]
-                else:
-                    continue
+            # the rows of every matching type, gathered once per run of types with the same
+            # argument positions (in type order, as one gather per type would give them)
+            runs: list[tuple[list[int], list[np.ndarray]]] = []
+            for ti, (extra, pos, defined, is_input) in static.table_plans(
+                fact_type, roles, f.types
+            ):
                 rows = table.rows(ti)
                 if rows.size == 0:
                     continue
-                pos = self._positions(t, roles)
-                if pos is None:
-                    continue
                 n_types += 1
-                any_defined |= t in self.defined or t in interactions
+                any_defined |= defined
                 # facts given as input need not be maximal (holds-in's are): merge them
-                any_input |= t in inputs
+                any_input |= is_input
                 if extra:
                     keep = np.ones(rows.size, dtype=bool)
                     for p, k in extra:
                         keep &= self.is_a((k,))[f.args[rows, p]]
                     rows = rows[keep]
+                if runs and runs[-1][0] == pos:
+                    runs[-1][1].append(rows)
+                else:
+                    runs.append((pos, [rows]))
+            for pos, chunks in runs:
+                rows = chunks[0] if len(chunks) == 1 else np.concatenate(chunks)
                 parts.append(
                     (
                         *(f.args[rows, p] for p in pos),
@@ -440,6 +582,20 @@ def joint_keys(
         inv = np.unique(stacked, axis=0, return_inverse=True)[1].reshape(-1)
     inv = inv.astype(np.int64)
     return inv[:nl], inv[nl:]
+
+
+def sorted_unique(x: np.ndarray) -> np.ndarray:
+    """``np.unique(x)`` of a 1-D array, by one sort: numpy 2's ``np.unique`` hashes first,
+    which took ~1.9 ms for the 12,000 fact ids a window of the benchmark stream needs, the
+    sort ~0.13 ms.
+
+    >>> sorted_unique(np.array([3, 1, 3, 2])).tolist()
+    [1, 2, 3]
+    """
+    x = np.sort(x)
+    if x.size > 1:
+        x = x[np.concatenate(([True], x[1:] != x[:-1]))]
+    return x
 
 
 def dense_key(cols: list[np.ndarray], n_entities: int) -> np.ndarray:

@@ -75,11 +75,18 @@ def match_pattern(
     (before any ``act:except`` and minimum duration, which :mod:`kg.grounding.rules.row_sets`
     applies). None when nothing matches. ``names`` numbers the condition names in the
     grounding."""
+    rels: dict[str, Matches] = {}
+    empty = False
     try:
-        rels = {c.name: matcher.match(c, d.variables) for c in d.conditions}
+        for c in d.conditions:
+            # once a condition has no match nothing does; the quantity conditions are still
+            # matched (their threshold runs are reported, a missing series is an error)
+            if not empty or c.quantity is not None:
+                rels[c.name] = matcher.match(c, d.variables)
+                empty |= len(rels[c.name]) == 0
     except ValueError as err:  # a quantity's series missing or in another unit
         raise ValueError(f"{d.source}: definition <{d.iri}>: {err}") from None
-    if any(len(r) == 0 for r in rels.values()):
+    if empty:
         return None
     order = join_order(d, rels)
     n_ent = matcher.n
@@ -180,11 +187,8 @@ def match_pattern(
     for p, v in enumerate(d.role_variables):
         args[:, p] = cols[v][rows]
     g_rows, g_src, g_cond = [], [], []
-    local = np.arange(rows.size)
     for c in d.conditions:
-        r = rels[c.name]
-        sub = r.take(idx[c.name][rows])
-        lr, src = sub.sources(local)
+        lr, src = rels[c.name].sources(idx[c.name][rows])
         g_rows.append(lr)
         g_src.append(src)
         g_cond.append(np.full(lr.shape, names.index(c.name), np.int64))

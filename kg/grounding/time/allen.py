@@ -86,6 +86,7 @@ __all__ = [
     "FINISHES",
     "MEETS",
     "MET_BY",
+    "OUTCOME_CODES",
     "OVERLAPPED_BY",
     "OVERLAPS",
     "RELATION_IRIS",
@@ -93,6 +94,7 @@ __all__ = [
     "STARTS",
     "allen_codes",
     "check_tolerance",
+    "comparison_outcomes",
     "composition",
     "composition_masks",
     "converse",
@@ -156,6 +158,9 @@ def _decide(bb: int, ee: int, eb: int, be: int) -> int:
 _TABLE = np.array(
     [_decide(i // 27, i // 9 % 3, i // 3 % 3, i % 3) for i in range(81)], dtype=np.int8
 )
+_TABLE.setflags(write=False)
+#: The relation code of each comparison outcome of :func:`comparison_outcomes` (read-only).
+OUTCOME_CODES = _TABLE
 
 
 @cache
@@ -226,9 +231,44 @@ def _add_comparison(idx: np.ndarray, x, y, tolerance: float, buf: np.ndarray) ->
     idx += buf.view(np.uint8)
 
 
+def comparison_outcomes(
+    b1: np.ndarray, e1: np.ndarray, b2: np.ndarray, e2: np.ndarray
+) -> np.ndarray:
+    """The exact comparison outcomes of arrays of bounds of one shape, as an index into
+    :data:`OUTCOME_CODES` (``27 cmp(b1, b2) + 9 cmp(e1, e2) + 3 cmp(e1, b2) + cmp(b1, e2)``,
+    cmp 0 for <, 1 for =, 2 for >; uint8): the kernel of :func:`allen_codes` at tolerance 0,
+    for callers that need more than the code (which comparisons an unknown end can change).
+
+    ``cmp(x, y) = (x >= y) + (x > y)`` needs fewer numpy calls than :func:`_add_comparison`
+    (the joins of the rule engine relate a few hundred pairs at a time, where the calls, not
+    the data, are the cost: 28 µs instead of 42 µs for 800 pairs).
+
+    >>> int(comparison_outcomes(np.array([0]), np.array([3]), np.array([3]), np.array([5]))[0])
+    3
+    >>> CALCULUS.short_names[OUTCOME_CODES[3]]
+    'm'
+    """
+    u8 = np.uint8
+    idx = (b1 >= b2).view(u8) + (b1 > b2).view(u8)
+    for x, y in ((e1, e2), (e1, b2), (b1, e2)):
+        idx *= u8(3)
+        idx += (x >= y).view(u8)
+        idx += (x > y).view(u8)
+    return idx
+
+
 def allen_codes(b1, e1, b2, e2, tolerance: float) -> np.ndarray:
     """Allen codes of broadcastable arrays of bounds, without any checking (int8): the kernel
-    of :func:`relate_intervals`, which the block algebra runs per axis on checked arrays."""
+    of :func:`relate_intervals`, which the block algebra runs per axis on checked arrays.
+    Arrays of one shape compared exactly go through :func:`comparison_outcomes` (same codes,
+    fewer numpy calls)."""
+    if (
+        tolerance == 0.0
+        and type(b1) is type(e1) is type(b2) is type(e2) is np.ndarray
+        and b1.ndim
+        and b1.shape == e1.shape == b2.shape == e2.shape
+    ):
+        return _TABLE.take(comparison_outcomes(b1, e1, b2, e2))
     shape = np.broadcast_shapes(np.shape(b1), np.shape(e1), np.shape(b2), np.shape(e2))
     idx = np.zeros(shape, dtype=np.uint8)
     buf = np.empty(shape, dtype=bool)

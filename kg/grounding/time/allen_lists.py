@@ -39,8 +39,10 @@ candidate comes out once and candidates are only pairs that touch or overlap. Wh
 ``m``/``mi``/``s``/``si``/``eq`` are asked, the ranges shrink to points (``b2 = e1``,
 ``b1 = e2``, ``b2 = b1``). ``before`` (``e1 < b2``) and ``after`` would join every earlier fact
 with every later one, a quadratic output; they need ``max_gap_frames`` (``b2 - e1 <=
-max_gap_frames``) and are refused without it. The candidates' codes come from
-:func:`kg.grounding.time.allen.relate_intervals` and are filtered to the requested set.
+max_gap_frames``) and are refused without it. The candidates' codes come from the kernel of
+:func:`kg.grounding.time.allen.relate_intervals` (the bounds are checked once, on input) and
+are filtered to the requested set; a candidate with an open end is then checked as
+:func:`allen_satisfied` checks it.
 
 Also the paper's *loose* ``starts``/``ends`` (Suchan & Bhatt: ``starts(δi, δ)`` and
 ``ends(δj, δ)`` say that δ begins with δi and ends with δj, without Allen's strictness on the
@@ -75,10 +77,13 @@ from kg.grounding.time.allen import (
     FINISHES,
     MEETS,
     MET_BY,
+    OUTCOME_CODES,
     OVERLAPPED_BY,
     OVERLAPS,
     STARTED_BY,
     STARTS,
+    allen_codes,
+    comparison_outcomes,
     relate_intervals,
 )
 
@@ -322,16 +327,20 @@ def allen_join(
         from_a(ea + 1, ea + gap)
     if AFTER in want:
         from_b(eb + 1, eb + gap)
-    ia = np.concatenate(found_a)
-    ib = np.concatenate(found_b)
+    ia = np.concatenate(found_a) if len(found_a) > 1 else found_a[0]
+    ib = np.concatenate(found_b) if len(found_b) > 1 else found_b[0]
     b1, e1, b2, e2 = ba[ia], ea[ia], bb[ib], eb[ib]
-    code = relate_intervals(b1, e1, b2, e2)
-    keep = np.isin(code, np.fromiter(want, dtype=np.int8))
+    # the bounds were checked above (every interval ends at or after its begin), so the
+    # kernel of relate_intervals without its checks
+    outcome = comparison_outcomes(b1, e1, b2, e2)
+    code = OUTCOME_CODES.take(outcome)
+    keep = _allowed(want)[code]
     oa_c, ob_c = oa[ia], ob[ib]
-    idx = np.flatnonzero(keep & (oa_c | ob_c))
-    if idx.size:
-        keep[idx] = allen_satisfied(
-            b1[idx], e1[idx], oa_c[idx], b2[idx], e2[idx], ob_c[idx], frozenset(want),
+    idx = (keep & (oa_c | ob_c)).nonzero()[0]
+    if idx.size:  # the observed ends are allowed (a before/after within the gap, by the
+        # ranges searched); so must be every other possible end
+        keep[idx] = _open_allowed(
+            outcome[idx], b1[idx], e1[idx], oa_c[idx], b2[idx], e2[idx], ob_c[idx], want,
             int(max_gap_frames) if max_gap_frames is not None else None,
         )  # fmt: skip
     return _sorted_unique_pairs(ia[keep], ib[keep], code[keep])
@@ -360,39 +369,142 @@ def allen_satisfied(
     """
     b1, e1, b2, e2 = (np.asarray(x, dtype=np.int64) for x in (lb, le, rb, re))
     o1, o2 = np.asarray(lo, dtype=bool), np.asarray(ro, dtype=bool)
-    allowed = np.zeros(len(CALCULUS.relations), dtype=bool)
-    allowed[list(relations)] = True
-
-    def check(code, x, y, sel) -> np.ndarray:
-        ok = allowed[code]
-        if max_gap is not None:
-            ok &= ~((code == BEFORE) & (b2[sel] - x > max_gap))
-            ok &= ~((code == AFTER) & (b1[sel] - y > max_gap))
-        return ok
-
-    everything = slice(None)
-    good = check(relate_intervals(b1, e1, b2, e2), e1, e2, everything)
+    code = relate_intervals(b1, e1, b2, e2)
+    good = _check(_allowed(relations), max_gap, code, b1, b2, e1, e2)
     some_open = np.flatnonzero(o1 | o2)
     if some_open.size == 0:
         return good
-    # the pairs with an open end: every candidate end pair at once (one call, not 49)
     i = some_open
-    cb1, ce1, co1, cb2, ce2, co2 = b1[i], e1[i], o1[i], b2[i], e2[i], o2[i]
-
-    def ends(end, is_open, other_begin, other_end) -> np.ndarray:
-        marks = (other_begin, other_begin + 1, other_end, other_end + 1, OPEN - 1, OPEN)
-        return np.stack([end] + [np.where(is_open, np.maximum(end, m), end) for m in marks])
-
-    xs = ends(ce1, co1, cb2, ce2)  # (7, m)
-    ys = ends(ce2, co2, cb1, ce1)
-    k = xs.shape[0]
-    x = np.repeat(xs, k, axis=0).reshape(-1)  # (49 * m,), x varies slowest
-    y = np.tile(ys, (k, 1)).reshape(-1)
-    rows = np.tile(i, k * k)
-    code = relate_intervals(b1[rows], x, b2[rows], y)
-    ok = check(code, x, y, rows).reshape(k * k, -1)
-    good[i] &= ok.all(axis=0)
+    outcome = comparison_outcomes(b1[i], e1[i], b2[i], e2[i])
+    good[i] &= _open_allowed(outcome, b1[i], e1[i], o1[i], b2[i], e2[i], o2[i], relations, max_gap)
     return good
+
+
+def _open_allowed(outcome, b1, e1, o1, b2, e2, o2, relations, max_gap) -> np.ndarray:
+    """For pairs with an open end whose observed ends are allowed (their relation in
+    ``relations``, a before/after within ``max_gap``): whether every possible end is.
+
+    The candidate ends of :func:`_every_end_allowed` are the bounds, the frames after them
+    and two beyond every bound, so the answer depends only on the order of the four bounds
+    and on which of them are exactly one frame apart: on the observed comparison outcomes
+    (:func:`kg.grounding.time.allen.comparison_outcomes`), each interval's length (0, 1, 2
+    or more) and whether ``|e1 - b2|``, ``|e1 - e2|``, ``|b1 - e2|``, ``|b1 - b2|`` are 1.
+    The answer for each such case is read from a table made once per relation set by
+    :func:`_every_end_allowed` on one representative of the case. A gap that holds for the
+    observed ends holds for every later end (an open end only shortens a before/after gap),
+    so ``max_gap`` needs no table. (On the benchmark stream ~600 pairs of a window have an
+    open end; enumerating their ends took ~0.8 ms, the lookup ~0.35 ms.)"""
+    if int(np.maximum(e1.max(), e2.max())) >= OPEN - 2:  # ends at the OPEN bound: enumerate
+        return _every_end_allowed(b1, e1, o1, b2, e2, o2, _allowed(relations), max_gap)
+    return _open_table(frozenset(relations))[_open_case(outcome, b1, e1, o1, b2, e2, o2)]
+
+
+def _open_case(outcome, b1, e1, o1, b2, e2, o2) -> np.ndarray:
+    """The case of each pair in the table of :func:`_open_allowed`."""
+    case = outcome.astype(np.intp) * 9
+    case += np.minimum(e1 - b1, 2) * 3
+    case += np.minimum(e2 - b2, 2)
+    for x, y in ((e1, b2), (e1, e2), (b1, e2), (b1, b2)):
+        d = x - y
+        case *= 2
+        case += (d == 1) | (d == -1)
+    case *= 4
+    case += o1.astype(np.intp) * 2
+    case += o2
+    return case
+
+
+#: Per relation set, the table of :func:`_open_allowed`.
+_OPEN_TABLES: dict[frozenset[int], np.ndarray] = {}
+
+
+def _open_table(relations: frozenset[int]) -> np.ndarray:
+    """Per case of :func:`_open_case`: whether every possible end is allowed (read-only).
+
+    Every case that integer bounds realise is realised with bounds in [0, 7): shortening
+    the gaps between distinct bounds to at most 2 keeps every comparison, every length
+    category and which bounds are one frame apart (bounds that are not neighbours in order
+    are at least two apart either way); the entries of the other cases, which never occur,
+    are False."""
+    table = _OPEN_TABLES.get(relations)
+    if table is None:
+        v = np.arange(7)
+        b1, e1, b2, e2 = (x.reshape(-1) for x in np.meshgrid(v, v, v, v, indexing="ij"))
+        ordered = (b1 <= e1) & (b2 <= e2)
+        b1, e1, b2, e2 = b1[ordered], e1[ordered], b2[ordered], e2[ordered]
+        outcome = comparison_outcomes(b1, e1, b2, e2)
+        allowed = _allowed(relations)
+        table = np.zeros(81 * 9 * 16 * 4, dtype=bool)
+        for o1, o2 in ((True, False), (False, True), (True, True)):
+            opens = np.full(b1.size, o1), np.full(b1.size, o2)
+            case = _open_case(outcome, b1, e1, opens[0], b2, e2, opens[1])
+            table[case] = _every_end_allowed(b1, e1, opens[0], b2, e2, opens[1], allowed, None)
+        table.setflags(write=False)
+        _OPEN_TABLES[relations] = table
+    return table
+
+
+def _allowed(relations: frozenset[int]) -> np.ndarray:
+    """Mask over Allen codes (indexed by code): the codes in ``relations``."""
+    allowed = np.zeros(len(CALCULUS.relations), dtype=bool)
+    allowed[list(relations)] = True
+    return allowed
+
+
+def _check(allowed, max_gap, code, b1, b2, x, y) -> np.ndarray:
+    """``code`` (of ``[b1, x)`` to ``[b2, y)``) allowed, a before/after within ``max_gap``."""
+    ok = allowed[code]
+    if max_gap is not None:
+        ok &= ~((code == BEFORE) & (b2 - x > max_gap))
+        ok &= ~((code == AFTER) & (b1 - y > max_gap))
+    return ok
+
+
+def _every_end_allowed(b1, e1, o1, b2, e2, o2, allowed, max_gap) -> np.ndarray:
+    """:func:`allen_satisfied` for pairs with an open end (int64 bounds, bool opens, the
+    mask of :func:`_allowed`): every candidate end pair, the observed ends among them, in
+    one evaluation.
+
+    A closed end has one candidate, so a pair with one open end has 7 end pairs, not 49 (the
+    other 42 repeat them); most open pairs of the benchmark stream have one open end."""
+    xs, ys, owners = [], [], []
+    for rows, x_open, y_open in (
+        (np.flatnonzero(o1 & ~o2), True, False),
+        (np.flatnonzero(~o1 & o2), False, True),
+        (np.flatnonzero(o1 & o2), True, True),
+    ):
+        n = rows.size
+        if n == 0:
+            continue
+        # (k_x, n) and (k_y, n) candidate ends, combined every way: (k_x * k_y, n)
+        x = _end_candidates(e1[rows], b2[rows], e2[rows]) if x_open else e1[rows][None, :]
+        y = _end_candidates(e2[rows], b1[rows], e1[rows]) if y_open else e2[rows][None, :]
+        kx, ky = x.shape[0], y.shape[0]
+        xs.append(np.repeat(x, ky, axis=0).reshape(-1))  # x varies slowest
+        ys.append((np.repeat(y[None], kx, axis=0) if kx > 1 else y).reshape(-1))
+        owners.append(np.repeat(rows[None, :], kx * ky, axis=0).reshape(-1))
+    x, y, owner = (a[0] if len(a) == 1 else np.concatenate(a) for a in (xs, ys, owners))
+    rb1, rb2 = b1[owner], b2[owner]
+    code = allen_codes(rb1, x, rb2, y, 0.0)  # valid: x >= e1 >= b1, y >= e2 >= b2
+    ok = np.ones(b1.size, dtype=bool)
+    ok[owner[~_check(allowed, max_gap, code, rb1, rb2, x, y)]] = False
+    return ok
+
+
+def _end_candidates(end, other_begin, other_end) -> np.ndarray:
+    """The ends an open interval's true end may be compared as, ``(7, n)``: the observed
+    one, each bound of the other interval and one frame after (those it reaches), and beyond
+    every bound (``OPEN - 1`` and ``OPEN``)."""
+    out = np.empty((7, end.size), dtype=np.int64)
+    out[0] = end
+    out[1] = other_begin
+    np.add(other_begin, 1, out=out[2])
+    out[3] = other_end
+    np.add(other_end, 1, out=out[4])
+    out[5] = OPEN - 1
+    out[6] = OPEN
+    np.maximum(out, end, out=out)
+    return out
 
 
 def join_same_begin(key_a, begin_a, key_b, begin_b) -> tuple[np.ndarray, np.ndarray]:

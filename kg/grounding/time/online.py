@@ -38,7 +38,6 @@ from kg.grounding.time.holds_in import (
     check_codes,
     check_frame_times,
     fact_type_codes,
-    facts_from_intervals,
 )
 
 __all__ = ["OnlineHoldsIn"]
@@ -86,12 +85,23 @@ class OnlineHoldsIn:
         self._frames = 0
         self._last_time: float | None = None
         self._finished = False
-        # Per fact type, the pending (possibly still growing) interval of each pair; -1 = none.
-        self._pend_begin = [np.full(self._n_pairs, -1, dtype=np.int64) for _ in self._sets]
-        self._pend_end = [np.full(self._n_pairs, -1, dtype=np.int64) for _ in self._sets]
+        # The pending (possibly still growing) interval of each (fact type, pair), flat at
+        # ``type * n_pairs + pair`` so that one pass handles every type; -1 = none.
+        n_slots = len(self._sets) * self._n_pairs
+        self._pend_begin = np.full(n_slots, -1, dtype=np.int64)
+        self._pend_end = np.full(n_slots, -1, dtype=np.int64)
         # The id given to a pending interval when it was first reported (pending()), kept
         # when it is emitted, so a fact has one id from when it is first seen; -1 = none yet.
-        self._pend_id = [np.full(self._n_pairs, -1, dtype=np.int64) for _ in self._sets]
+        self._pend_id = np.full(n_slots, -1, dtype=np.int64)
+        # The fact types each code is a member of, per code up to the largest member code
+        # and a last entry for every other code (none): counts, offsets, types (ascending).
+        self._n_codes = max((int(m.max()) + 1 for m in self._sets), default=0)
+        member = np.zeros((self._n_codes + 1, len(self._sets)), dtype=bool)
+        for k, members in enumerate(self._sets):
+            member[members, k] = True
+        self._n_types_of = member.sum(axis=1)
+        self._types_ptr = np.concatenate([[0], np.cumsum(self._n_types_of)])
+        self._types_of = np.nonzero(member)[1]
 
     @property
     def frames_seen(self) -> int:
@@ -125,37 +135,43 @@ class OnlineHoldsIn:
             if n:
                 self._last_time = float(t[-1])
         if n == 0:
-            return self._facts([])
+            z = np.zeros(0, np.int64)
+            return self._facts(z, z, z, z)
         t0, t1 = self._frames, self._frames + n
         runs = code_runs(codes, offset=t0)
-        parts, ids = [], []
-        for k, members in enumerate(self._sets):
-            sel = runs.select(members)
-            pb, pe, pid = self._pend_begin[k], self._pend_end[k], self._pend_id[k]
-            has = np.flatnonzero(pb >= 0)
-            pair = np.concatenate((has, runs.series[sel]))
-            begin = np.concatenate((pb[has], runs.begin[sel]))
-            end = np.concatenate((pe[has], runs.end[sel]))
-            # Pending intervals precede the window: a stable sort by pair keeps (pair, begin).
-            order = np.argsort(pair, kind="stable")
-            pair, begin, end = close_gaps(pair[order], begin[order], end[order], self._gap)
-            last = np.ones(pair.size, dtype=bool)
-            last[:-1] = pair[1:] != pair[:-1]
-            # The last interval of a pair can still grow if a run may yet join it.
-            pending = last & (t1 - end <= self._gap)
-            # an interval keeps the id of the pending one it continues (same pair and begin)
-            known = np.where(pb[pair] == begin, pid[pair], -1)
-            pb.fill(-1)
-            pe.fill(-1)
-            pid.fill(-1)
-            pb[pair[pending]] = begin[pending]
-            pe[pair[pending]] = end[pending]
-            pid[pair[pending]] = known[pending]
-            done = ~pending & (end - begin >= self._min_frames)
-            parts.append((k, pair[done], begin[done], end[done]))
-            ids.append(known[done])
+        # Every fact type at once, as series ``type * n_pairs + pair``: one set of numpy calls
+        # instead of one per type (~0.3 ms each on the benchmark's 500 pairs). Each run is
+        # paired with every type its code is a member of (run r, type k).
+        n_codes = self._n_codes
+        code = np.where((runs.code >= 0) & (runs.code < n_codes), runs.code, n_codes)
+        count = self._n_types_of[code]
+        r = np.repeat(np.arange(len(runs)), count)
+        at = np.arange(r.size) - np.repeat(np.cumsum(count) - count, count)
+        k = self._types_of[np.repeat(self._types_ptr[code], count) + at]
+        pb, pe, pid = self._pend_begin, self._pend_end, self._pend_id
+        has = np.flatnonzero(pb >= 0)
+        slot = np.concatenate((has, k * self._n_pairs + runs.series[r]))
+        begin = np.concatenate((pb[has], runs.begin[r]))
+        end = np.concatenate((pe[has], runs.end[r]))
+        # Pending intervals precede the window, and a slot's runs come in begin order: a
+        # stable sort by slot gives (slot, begin) order, as one pass per type did.
+        order = np.argsort(slot, kind="stable")
+        slot, begin, end = close_gaps(slot[order], begin[order], end[order], self._gap)
+        last = np.ones(slot.size, dtype=bool)
+        last[:-1] = slot[1:] != slot[:-1]
+        # The last interval of a slot can still grow if a run may yet join it.
+        pending = last & (t1 - end <= self._gap)
+        # an interval keeps the id of the pending one it continues (same slot and begin)
+        known = np.where(pb[slot] == begin, pid[slot], -1)
+        pb.fill(-1)
+        pe.fill(-1)
+        pid.fill(-1)
+        pb[slot[pending]] = begin[pending]
+        pe[slot[pending]] = end[pending]
+        pid[slot[pending]] = known[pending]
+        done = ~pending & (end - begin >= self._min_frames)
         self._frames = t1
-        return self._facts(parts, ids=ids)
+        return self._facts(slot[done], begin[done], end[done], known[done])
 
     def finish(self) -> Facts:
         """End of stream: the pending intervals, open where they hold at the last frame."""
@@ -168,40 +184,31 @@ class OnlineHoldsIn:
         """The pending intervals as :meth:`finish` would return them if the stream ended now
         (open where they hold at the last frame), without ending it; fact ids are drawn as for
         emitted facts."""
-        parts, opens = [], []
-        for k in range(len(self._sets)):
-            pb, pe = self._pend_begin[k], self._pend_end[k]
-            pair = np.flatnonzero(pb >= 0)
-            begin, end = pb[pair], pe[pair]
-            is_open = end == self._frames
-            keep = is_open | (end - begin >= self._min_frames)
-            parts.append((k, pair[keep], begin[keep], end[keep]))
-            opens.append(is_open[keep])
-        open_mask = np.concatenate(opens) if opens else np.zeros(0, dtype=bool)
-        facts = self._facts(parts, open_mask, ids=[self._pend_id[k][p] for k, p, _, _ in parts])
-        for (k, p, _, _), fid in zip(
-            parts,
-            np.split(facts.fact_id, np.cumsum([x[1].size for x in parts])[:-1]) if parts else [],
-            strict=False,
-        ):
-            self._pend_id[k][p] = fid  # the id is kept if it is emitted later
+        pb, pe = self._pend_begin, self._pend_end
+        slot = np.flatnonzero(pb >= 0)  # every type at once, in (type, pair) order
+        begin, end = pb[slot], pe[slot]
+        is_open = end == self._frames
+        keep = is_open | (end - begin >= self._min_frames)
+        slot = slot[keep]
+        facts = self._facts(slot, begin[keep], end[keep], self._pend_id[slot], is_open[keep])
+        self._pend_id[slot] = facts.fact_id  # the id is kept if it is emitted later
         return facts
 
-    def _facts(self, parts, open_mask=None, ids=None) -> Facts:
-        if open_mask is None:
-            n = sum(p[1].size for p in parts)
-            open_mask = np.zeros(n, dtype=bool)
-        facts = facts_from_intervals(
-            self._types, parts, self._table, first_fact_id=self._next_id, open_end=open_mask
+    def _facts(self, slot, begin, end, ids, open_mask=None) -> Facts:
+        """Facts of the intervals of ``slot`` (``type * n_pairs + pair``, sorted) with the
+        given ids, new ones (-1) drawn in order; closed unless ``open_mask``."""
+        type_col, pair = np.divmod(slot, max(self._n_pairs, 1))
+        fid = np.array(ids, dtype=np.int64)
+        fresh = fid < 0
+        n_fresh = int(fresh.sum())
+        fid[fresh] = self._next_id + np.arange(n_fresh)
+        self._next_id += n_fresh
+        return Facts(
+            self._types,
+            type_col.astype(np.int32),
+            self._table[pair],
+            begin.astype(np.int64, copy=False),
+            end.astype(np.int64, copy=False),
+            np.zeros(slot.size, bool) if open_mask is None else np.asarray(open_mask, bool),
+            fid,
         )
-        if ids is not None and len(facts):
-            given = np.concatenate(ids) if ids else np.zeros(0, np.int64)
-            fresh = given < 0
-            fid = given.copy()
-            fid[fresh] = self._next_id + np.arange(int(fresh.sum()))
-            self._next_id += int(fresh.sum())
-            return Facts(
-                facts.types, facts.type, facts.args, facts.begin, facts.end, facts.open_end, fid
-            )
-        self._next_id += len(facts)
-        return facts
