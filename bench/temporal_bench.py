@@ -403,11 +403,20 @@ def memory_probe(hours: float, args: argparse.Namespace) -> dict:
         o = b % (600 * RATE)
         inc.push({k: c[o : o + window] for k, c in block.items()})
         state = max(state, inc.state_size())
-    return {
-        "hours": hours,
-        "rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-        "state": state,
-    }
+    return {"hours": hours, "rss_mib": _peak_rss_mib(), "state": state}
+
+
+def _peak_rss_mib() -> float:
+    """This process's peak resident memory: ``VmHWM`` on Linux, which a child starts afresh
+    at exec (``ru_maxrss`` keeps the parent's high-water mark across fork and exec, so the
+    probes would all report the parent's), else ``ru_maxrss``."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def memory_benchmark(args: argparse.Namespace) -> None:
