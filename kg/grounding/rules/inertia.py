@@ -40,7 +40,7 @@ from kg.grounding.facts import MAX_ARGS, NO_ARG
 from kg.grounding.rules.definitions import EventRule, InteractionDefinition, TemporalConstraint
 from kg.grounding.rules.matching import Matcher, dense_key, joint_keys
 from kg.grounding.rules.patterns import Rows, match_pattern
-from kg.grounding.rules.row_sets import repeat_grounding, subtract_excepts
+from kg.grounding.rules.row_sets import repeat_grounding, select_rows, subtract_excepts
 from kg.grounding.time.allen import DURING, EQUALS, FINISHES, STARTS
 
 __all__ = ["WITHIN", "simple_fluent_rows"]
@@ -260,19 +260,7 @@ def simple_fluent_rows(
 def _from(rows: Rows, first: int) -> Rows:
     """The event points at or after frame ``first``."""
     keep = rows.begin >= first
-    if keep.all():
-        return rows
-    new_index = np.cumsum(keep) - 1
-    g_row, g_src, g_cond = rows.grounding
-    k = keep[g_row]
-    return Rows(
-        {v: c[keep] for v, c in rows.cols.items()},
-        rows.args[keep],
-        rows.begin[keep],
-        rows.end[keep],
-        rows.open[keep],
-        (new_index[g_row[k]], g_src[k], g_cond[k]),
-    )
+    return rows if keep.all() else select_rows(rows, keep)
 
 
 def _expand(lo: np.ndarray, hi: np.ndarray, order: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -65,7 +65,13 @@ from kg.grounding.rules.inertia import simple_fluent_rows
 from kg.grounding.rules.matching import Matcher, concat_facts, dense_key, sorted_unique
 from kg.grounding.rules.patterns import Rows, match_pattern
 from kg.grounding.rules.quantities import QuantitySeries
-from kg.grounding.rules.row_sets import SHARES_TIME, drop_short, merge_rows, subtract_excepts
+from kg.grounding.rules.row_sets import (
+    SHARES_TIME,
+    drop_short,
+    merge_rows,
+    select_rows,
+    subtract_excepts,
+)
 
 __all__ = [
     "CONTINUES",
@@ -308,11 +314,11 @@ def evaluate(
         parts = []
         if rows is not None and len(rows):
             live = rows.open | (rows.end > since)
-            rows = _select(rows, live)
+            rows = select_rows(rows, live)
             rows.begin = np.maximum(rows.begin, since)
             parts.append(rows)
         if cls in carried_rows:  # its part before ``since`` is final; the rest is recomputed
-            before = _select(carried_rows[cls], carried_rows[cls].begin < since)
+            before = select_rows(carried_rows[cls], carried_rows[cls].begin < since)
             before.end = np.full(len(before), since, np.int64)
             before.open = np.zeros(len(before), dtype=bool)
             parts.append(before)
@@ -446,20 +452,6 @@ def _condition_names(rules: RuleSet) -> tuple[str, ...]:
     if "names" not in cache:
         cache["names"] = condition_names(rules)
     return cache["names"]
-
-
-def _select(rows: Rows, keep: np.ndarray) -> Rows:
-    new_index = np.cumsum(keep) - 1
-    g_row, g_src, g_cond = rows.grounding
-    k = keep[g_row]
-    return Rows(
-        {v: c[keep] for v, c in rows.cols.items()},
-        rows.args[keep],
-        rows.begin[keep].copy(),
-        rows.end[keep],
-        rows.open[keep],
-        (new_index[g_row[k]], g_src[k], g_cond[k]),
-    )
 
 
 def _carried_rows(carried: Facts, types: tuple[str, ...], names) -> dict[str, Rows]:

@@ -29,7 +29,14 @@ from kg.grounding.time.allen import AFTER, BEFORE, MEETS, MET_BY
 from kg.grounding.time.allen import CALCULUS as ALLEN
 from kg.grounding.time.interval_algebra import IntervalLists, difference, normalise
 
-__all__ = ["SHARES_TIME", "drop_short", "merge_rows", "repeat_grounding", "subtract_excepts"]
+__all__ = [
+    "SHARES_TIME",
+    "drop_short",
+    "merge_rows",
+    "repeat_grounding",
+    "select_rows",
+    "subtract_excepts",
+]
 
 #: The Allen relations under which two intervals share at least one frame.
 SHARES_TIME = frozenset(range(len(ALLEN.relations))) - {BEFORE, AFTER, MEETS, MET_BY}
@@ -190,8 +197,12 @@ def drop_short(rows: Rows, min_frames: int) -> Rows:
     if len(rows) == 0:
         return rows
     keep = np.where(rows.open, rows.end > rows.begin, rows.end - rows.begin >= min_frames)
-    if keep.all():
-        return rows
+    return rows if keep.all() else select_rows(rows, keep)
+
+
+def select_rows(rows: Rows, keep: np.ndarray) -> Rows:
+    """The rows where ``keep`` is true, with their grounding renumbered (new arrays: the
+    caller may change the result's columns)."""
     new_index = np.cumsum(keep) - 1
     g_row, g_src, g_cond = rows.grounding
     k = keep[g_row]
