@@ -329,6 +329,11 @@ class OntologyIndex:
                     todo.append(c)
         return frozenset(seen)
 
+    def instance_of(self, individual: str, class_iri: str) -> bool:
+        """Is ``individual`` typed (``rdf:type``) with ``class_iri`` or a class below it?"""
+        kinds = {str(k) for k in self.graph.objects(URIRef(individual), RDF.type)}
+        return bool(kinds & self.closure(class_iri))
+
     @functools.cache  # noqa: B019
     def superclasses(self, iri: str) -> frozenset[str]:
         """``iri`` and every class above it (the inverse of :meth:`closure`)."""
@@ -513,8 +518,9 @@ class _Reader:
 
     def quantity_condition(self, node, name: str, quantity) -> Condition:
         kind = f"quantity condition {name!r}"
-        kinds = {str(k) for k in self.onto.graph.objects(quantity, RDF.type)}
-        if not isinstance(quantity, URIRef) or not kinds & self.onto.closure(str(ACT.Quantity)):
+        if not isinstance(quantity, URIRef) or not self.onto.instance_of(
+            str(quantity), str(ACT.Quantity)
+        ):
             raise self.fail(
                 f"condition {name!r}: act:quantity {qname(quantity)} is not an act:Quantity "
                 "declared in the loaded ontology"

@@ -44,14 +44,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from rdflib import RDF, URIRef
 
 from kg.base.intervals import OPEN
 from kg.base.vocab import ACT
 from kg.grounding.facts import MAX_ARGS, EntityTable, Facts, Grounding
 from kg.grounding.rules.definition_checks import span_bound
 from kg.grounding.rules.definitions import RuleSet
-from kg.grounding.rules.interactions import CONTINUES, Evaluation, evaluate
+from kg.grounding.rules.interactions import CONTINUES, Evaluation, evaluate, resolve
 from kg.grounding.rules.matching import concat_facts, sorted_unique
 from kg.grounding.rules.quantities import threshold_type
 from kg.grounding.time.online import OnlineHoldsIn
@@ -87,11 +86,12 @@ class WindowResult:
     inputs: Facts
 
 
-def rules_span(rules: RuleSet) -> tuple[int | None, tuple[str, ...]]:
+def rules_span(rules: RuleSet, rate_hz: float | None = None) -> tuple[int | None, tuple[str, ...]]:
     """The largest span of the rule set's Allen patterns (frames; None if some is unbounded)
-    and the definitions whose span is unbounded."""
+    and the definitions whose span is unbounded; gaps in seconds at ``rate_hz``, converted as
+    the evaluation converts them (:func:`kg.grounding.rules.interactions.resolve`)."""
     worst, unbounded = 0, []
-    for d in rules.definitions:
+    for d in resolve(rules, rate_hz)[0].values():
         if d.kind != "interaction" or not d.temporal:
             continue
         span = span_bound(
@@ -137,10 +137,7 @@ class IncrementalEpisode:
         memory_frames: int | None = None,
     ) -> None:
         self.rules, self.entities, self.rate_hz = rules, entities, rate_hz
-        span, unbounded = rules_span(rules)
-        resolved_gaps = _seconds_gaps(rules, rate_hz)
-        if span is not None:
-            span = max(span, resolved_gaps)
+        span, unbounded = rules_span(rules, rate_hz)
         if span is None and memory_frames is None:
             raise ValueError(
                 "the conditions of "
@@ -180,7 +177,7 @@ class IncrementalEpisode:
                         f"quantity stream {name!r} is in {q.unit!r}"
                     )
                 args = np.asarray(q.args, dtype=np.int64)
-                symmetric = _symmetric(rules, quantity)
+                symmetric = rules.ontology.instance_of(quantity, str(ACT.SymmetricQuantity))
                 both = np.concatenate([args, args[:, ::-1]]) if symmetric else args
                 tracker = OnlineHoldsIn(
                     {threshold_type(quantity, lo, hi): {1}},
@@ -582,21 +579,6 @@ class _EmittedKeys:
         live = live[np.argsort(all_hashes[live], kind="stable")]
         self.hashes, self.at = all_hashes[live], all_at[live]
         self.ids, self.ends = all_ids[live], all_ends[live]
-
-
-def _symmetric(rules: RuleSet, quantity: str) -> bool:
-    onto = rules.ontology
-    kinds = {str(k) for k in onto.graph.objects(URIRef(quantity), RDF.type)}
-    return bool(kinds & onto.closure(str(ACT.SymmetricQuantity)))
-
-
-def _seconds_gaps(rules: RuleSet, rate_hz: float | None) -> int:
-    worst = 0
-    for d in rules.definitions:
-        for t in d.temporal:
-            if t.max_gap_seconds is not None and rate_hz is not None:
-                worst = max(worst, int(np.floor(t.max_gap_seconds * rate_hz + 1e-9)))
-    return worst
 
 
 class _Edges:

@@ -38,7 +38,7 @@ import numpy as np
 
 from kg.grounding.facts import MAX_ARGS, NO_ARG
 from kg.grounding.rules.definitions import EventRule, InteractionDefinition, TemporalConstraint
-from kg.grounding.rules.matching import Matcher, dense_key, joint_keys
+from kg.grounding.rules.matching import Matcher, dense_key, expand_ranges, joint_keys
 from kg.grounding.rules.patterns import Rows, match_pattern
 from kg.grounding.rules.row_sets import repeat_grounding, select_rows, subtract_excepts
 from kg.grounding.time.allen import DURING, EQUALS, FINISHES, STARTS
@@ -184,7 +184,8 @@ def simple_fluent_rows(
             order = np.argsort(rkey, kind="stable")
             lo = np.searchsorted(rkey[order], lkey, side="left")
             hi = np.searchsorted(rkey[order], lkey, side="right")
-            owner, inst = _expand(lo, hi, order)
+            owner, pos = expand_ranges(lo, hi)
+            inst = order[pos]
             src = sel[owner]
             hit = (val[src] == NO_ARG) | (val[src] == g_val[inst]) | (value is None)
             ev_g.append(inst[hit])
@@ -196,7 +197,8 @@ def simple_fluent_rows(
         order = np.argsort(g_key, kind="stable")
         lo = np.searchsorted(g_key[order], key[init_idx], side="left")
         hi = np.searchsorted(g_key[order], key[init_idx], side="right")
-        owner, inst = _expand(lo, hi, order)
+        owner, pos = expand_ranges(lo, hi)
+        inst = order[pos]
         src = init_idx[owner]
         hit = g_val[inst] != val[src]
         ev_g.append(inst[hit])
@@ -261,11 +263,3 @@ def _from(rows: Rows, first: int) -> Rows:
     """The event points at or after frame ``first``."""
     keep = rows.begin >= first
     return rows if keep.all() else select_rows(rows, keep)
-
-
-def _expand(lo: np.ndarray, hi: np.ndarray, order: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For each i, every ``order[p]`` with ``lo[i] <= p < hi[i]``: (owner i, item)."""
-    counts = np.maximum(hi - lo, 0)
-    owner = np.repeat(np.arange(lo.size), counts)
-    offset = np.arange(owner.size) - np.repeat(np.cumsum(counts) - counts, counts)
-    return owner, order[np.repeat(lo, counts) + offset]

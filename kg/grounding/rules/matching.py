@@ -19,7 +19,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from rdflib import RDF, URIRef
 
 from kg.base.vocab import ACT, QS
 from kg.grounding.facts import MAX_ARGS, EntityTable, Facts
@@ -34,6 +33,7 @@ __all__ = [
     "Matches",
     "concat_facts",
     "dense_key",
+    "expand_ranges",
     "join_condition",
     "joint_keys",
     "sorted_unique",
@@ -127,7 +127,7 @@ class Matches:
         if multi.size == 0:
             return single, ref[single]
         g = -ref[multi] - 1
-        owner, pos = _expand(self.group_ptr[g], self.group_ptr[g + 1])
+        owner, pos = expand_ranges(self.group_ptr[g], self.group_ptr[g + 1])
         return (
             np.concatenate([single, multi[owner]]),
             np.concatenate([ref[single], self.group_ids[pos]]),
@@ -363,15 +363,7 @@ class Matcher:
             # the runs were given as facts (the incremental engine tracks them window by window)
             self._measured_types[key] = type_iri = given
         if type_iri is None:
-            onto = self.rules.ontology
-            symmetric = (
-                URIRef(cond.quantity),
-                RDF.type,
-                ACT.SymmetricQuantity,
-            ) in onto.graph or any(
-                (URIRef(cond.quantity), RDF.type, URIRef(k)) in onto.graph
-                for k in onto.closure(str(ACT.SymmetricQuantity))
-            )
+            symmetric = self.rules.ontology.instance_of(cond.quantity, str(ACT.SymmetricQuantity))
             first = MEASURED_ID_BASE + sum(len(f) for f in self.measured)
             facts = threshold_facts(
                 self.quantities,
@@ -608,7 +600,7 @@ def dense_key(cols: list[np.ndarray], n_entities: int) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 
 
-def _expand(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def expand_ranges(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For ranges ``[lo[i], hi[i])``: (owner i, position) for every position in every range."""
     counts = np.maximum(hi - lo, 0)
     total = int(counts.sum())
@@ -628,7 +620,7 @@ def _key_join(lkey: np.ndarray, rkey: np.ndarray) -> tuple[np.ndarray, np.ndarra
     keys = rkey[order]
     lo = np.searchsorted(keys, lkey, side="left")
     hi = np.searchsorted(keys, lkey, side="right")
-    owner, pos = _expand(lo, hi)
+    owner, pos = expand_ranges(lo, hi)
     return owner, order[pos]
 
 
